@@ -1,0 +1,3 @@
+# the hopper's baseline controller
+defaults:
+  - hop

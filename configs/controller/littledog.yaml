@@ -1,0 +1,3 @@
+# LittleDog's baseline controller
+defaults:
+  - trot

@@ -1,0 +1,2 @@
+# The seed's 1D hopper (robots/hopper)
+name: hopper

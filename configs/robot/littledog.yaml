@@ -1,0 +1,2 @@
+# LittleDog-like quadruped (robots/littledog): the shipped default
+name: littledog

@@ -1,0 +1,4 @@
+# barrier board (transfer/terrain.py); other seeds are unseen boards of the same class
+kind: barrier
+height_cm: 8.0
+seed: 0

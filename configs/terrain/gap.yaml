@@ -1,0 +1,4 @@
+# gap board (transfer/terrain.py); other seeds are unseen boards of the same class
+kind: gap
+height_cm: 8.0
+seed: 0

@@ -1,0 +1,4 @@
+# stairs board (transfer/terrain.py); other seeds are unseen boards of the same class
+kind: stairs
+height_cm: 8.0
+seed: 0

@@ -1,0 +1,1 @@
+"""Hydra apps behind the `s2r` experiment subcommands, one module each."""

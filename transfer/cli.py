@@ -1,0 +1,111 @@
+"""The `s2r` command: robot utilities with plain flags, experiments as Hydra apps.
+
+    s2r robot list | show NAME [--json] | check NAME_OR_PATH | add PATH --name NAME
+    s2r run robot=littledog controller=trot terrain=flat duration_s=10
+    s2r bench sim robot=littledog num_envs=512
+    s2r run -m robot=hopper,littledog      # Hydra multirun
+
+Experiment subcommands take Hydra overrides (`key=value`, `-m`), write their resolved
+config and `results.json` into the run directory, and turn user mistakes (an unknown
+robot, a bad Param) into one line on stderr and exit status 1, without a traceback.
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+from pathlib import Path
+
+from robots.errors import UserError, did_you_mean
+
+# offscreen rendering through EGL where the machine has it (set before mujoco loads)
+os.environ.setdefault("MUJOCO_GL", "egl")
+CONFIG_DIR = Path(__file__).resolve().parents[1] / "configs"
+
+# subcommand (words) -> (module with `main()`, Hydra config name)
+APPS: dict[tuple[str, ...], tuple[str, str]] = {
+    ("run",): ("transfer.apps.run", "run"),
+    ("bench", "sim"): ("transfer.apps.bench_sim", "bench_sim"),
+}
+USAGE = """usage: s2r COMMAND ...
+
+commands:
+  robot list|show|check|add   inspect, check and import robots (s2r robot -h)
+  run                          run a baseline controller on a robot (Hydra app)
+  bench sim                    raw mujoco.batch vs framework env-step throughput
+"""
+
+
+def main(argv: list[str] | None = None) -> None:
+    argv = list(sys.argv[1:] if argv is None else argv)
+    if not argv or argv[0] in ("-h", "--help"):
+        print(USAGE)
+        sys.exit(0 if argv else 2)
+    if argv[0] == "robot":
+        from robots.cli import main as robot_main
+
+        _guard(lambda: robot_main(argv[1:]))
+        return
+    for words, (module, config) in sorted(APPS.items(), key=lambda kv: -len(kv[0])):
+        if tuple(argv[: len(words)]) == words:
+            import importlib
+
+            app = importlib.import_module(module)
+            args = _with_user_configs(argv[len(words) :])
+            _guard(lambda: _check_choices(args))
+            sys.argv = [f"s2r {' '.join(words)}", *args]
+            _guard(app.main)
+            return
+    known = sorted({" ".join(w) for w in APPS} | {"robot"})
+    print(f"s2r: unknown command {' '.join(argv[:2])!r}{did_you_mean(argv[0], known)}; "
+          f"commands: {', '.join(known)}", file=sys.stderr)
+    sys.exit(2)
+
+
+def _with_user_configs(args: list[str]) -> list[str]:
+    """Add the user robot directory's configs to Hydra's search path, if it exists."""
+    from robots.registry import user_dir
+
+    configs = user_dir() / "configs"
+    if configs.is_dir() and not any(a.startswith("hydra.searchpath") for a in args):
+        args = [*args, f"hydra.searchpath=[file://{configs}]"]
+    return args
+
+
+def _config_dirs(args: list[str]) -> list[Path]:
+    dirs = [CONFIG_DIR]
+    for a in args:
+        if a.startswith("hydra.searchpath=["):
+            dirs += [Path(p.removeprefix("file://")) for p in a[len("hydra.searchpath=[") : -1].split(",")]
+    return dirs
+
+
+def _check_choices(args: list[str]) -> None:
+    """A config-group override naming no config (robot=hoper) is a one-line error."""
+    dirs = _config_dirs(args)
+    for arg in args:
+        key, sep, value = arg.partition("=")
+        if not sep or key.startswith(("+", "~", "hydra")) or "." in key or "/" in key:
+            continue
+        groups = [d / key for d in dirs if (d / key).is_dir()]
+        if not groups:
+            continue
+        options = sorted({p.stem for g in groups for p in g.glob("*.yaml")})
+        for choice in value.split(","):
+            if choice and choice not in options:
+                raise UserError(
+                    f"{key}={choice}: no such {key}{did_you_mean(choice, options)}; "
+                    f"choices: {', '.join(options)}"
+                )
+
+
+def _guard(fn) -> None:
+    try:
+        fn()
+    except UserError as err:
+        print(f"s2r: error: {err}", file=sys.stderr)
+        sys.exit(1)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,80 @@
+"""Run a controller on a Sim and measure locomotion: speed, distance, falls.
+
+    log = run_episode(sim, controller, duration_s=10.0)
+    summary = summarize(log)        # per-env speed_cm_s, distance_m, fell, time_to_fall_s
+
+The base is the robot's base body (robot.yaml `base_body`, else the first body). A fall
+is the base dropping below `fall_height_m` above the ground (default half the nominal
+base height) or tilting more than 60° (up-vector z below 0.5); the first fall ends that
+environment's episode (its later samples are ignored). Speed is forward (+x) distance
+over the time until the fall, or the whole duration.
+"""
+
+from __future__ import annotations
+
+import logging
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+from transfer.sim import Sim
+
+log = logging.getLogger(__name__)
+Controller = Callable[[np.ndarray, np.ndarray, np.ndarray], np.ndarray]
+
+
+@dataclass(frozen=True)
+class EpisodeLog:
+    """Samples at the control rate: time (T,), base_pos (T, n, 3), up_z (T, n), energy (T, n)."""
+
+    time_s: np.ndarray
+    base_pos: np.ndarray
+    up_z: np.ndarray
+    energy_j: np.ndarray
+    fall_height_m: float
+
+
+def run_episode(sim: Sim, controller: Controller, duration_s: float) -> EpisodeLog:
+    """Reset sim and step it under controller for duration_s, sampling every control step."""
+    sim.reset()
+    base = sim.graph.meta.base_body or sim.graph.bodies[0].name
+    body = sim.model.body(base).id
+    xpos, xmat = sim.batch.bind("xpos"), sim.batch.bind("xmat")
+    force, vel = sim.batch.bind("actuator_force"), sim.batch.bind("actuator_velocity")
+    nsteps = int(round(duration_s / sim.dt))
+    t = np.zeros(nsteps)
+    pos = np.zeros((nsteps, sim.num_envs, 3))
+    up = np.zeros((nsteps, sim.num_envs))
+    energy = np.zeros((nsteps, sim.num_envs))
+    for k in range(nsteps):
+        sim.step(controller(sim.time, sim.qpos, sim.qvel))
+        t[k] = sim.time[0]
+        pos[k] = xpos[:, body]
+        up[k] = xmat[:, body, 8]
+        # mechanical work of the actuators over the control step [J]
+        energy[k] = np.abs(force * vel).sum(axis=1) * sim.dt
+    meta = sim.graph.meta
+    fall_h = meta.fall_height_m if meta.fall_height_m is not None else 0.5 * meta.base_height_m
+    return EpisodeLog(t, pos, up, energy, fall_h)
+
+
+def summarize(ep: EpisodeLog, ground_z: np.ndarray | None = None) -> dict[str, np.ndarray]:
+    """Per-environment metrics; ground_z (T, n) is the ground height under the base."""
+    height = ep.base_pos[..., 2] - (0.0 if ground_z is None else ground_z)
+    fallen = (height < ep.fall_height_m) | (ep.up_z < 0.5)
+    fell = fallen.any(axis=0)
+    first = np.where(fell, fallen.argmax(axis=0), len(ep.time_s) - 1)
+    n = np.arange(ep.base_pos.shape[1])
+    duration = ep.time_s[first] - ep.time_s[0] + (ep.time_s[1] - ep.time_s[0] if len(ep.time_s) > 1 else 0)
+    distance = ep.base_pos[first, n, 0] - ep.base_pos[0, n, 0]
+    lateral = ep.base_pos[first, n, 1] - ep.base_pos[0, n, 1]
+    energy = np.array([ep.energy_j[: first[i] + 1, i].sum() for i in n])
+    return {
+        "speed_cm_s": 100.0 * distance / np.maximum(duration, 1e-9),
+        "distance_m": distance,
+        "lateral_drift_m": lateral,
+        "fell": fell,
+        "time_to_fall_s": np.where(fell, duration, np.nan),
+        "energy_j": energy,
+    }

@@ -1,0 +1,93 @@
+"""ParameterSet: values for Params, absolute or relative to the nominal model.
+
+    ps = ParameterSet.from_dict({"body/trunk/mass": 3.5,          # absolute [kg]
+                                 "actuator/.*/kp": "*0.8",        # scale nominal
+                                 "joint/.*_knee/damping": "+0.02"})  # offset nominal
+    sim.apply(ps)                      # every environment, or sim.apply(ps, ids)
+
+A value is a number or list (absolute), or a string `*s` (scale the nominal value) or
+`+d` / `-d` (offset it). Relative values are always taken from the nominal compiled
+model, never from the current one, so applying a set twice, or resetting many times,
+never compounds. On the command line every experiment takes
+`set={body/trunk/mass:3.5,actuator/.*/kp:'*0.8'}`.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from typing import Any
+
+import mujoco
+import numpy as np
+
+from robots.errors import UserError
+from robots.params import Param, resolve
+
+
+@dataclass(frozen=True)
+class Value:
+    """One entry: mode 'abs', 'scale' or 'offset', and its number(s)."""
+
+    mode: str
+    number: np.ndarray
+
+    @staticmethod
+    def parse(raw: Any, address: str) -> Value:
+        if isinstance(raw, str):
+            text = raw.strip()
+            mode = {"*": "scale", "x": "scale", "+": "offset", "-": "offset"}.get(text[:1])
+            body = text[1:] if text[:1] in "*x+" else text
+            try:
+                number = float(body)
+            except ValueError:
+                mode = None
+            if mode is None:
+                raise UserError(
+                    f"{address}: value {raw!r} is not a number, '*scale' or '+offset' "
+                    "(e.g. 3.5, '*1.2', '+0.01')"
+                )
+            return Value(mode, np.asarray(number))
+        try:
+            return Value("abs", np.asarray(raw, dtype=float))
+        except (TypeError, ValueError):
+            raise UserError(f"{address}: value {raw!r} is not a number or list of numbers") from None
+
+    def apply(self, nominal: np.ndarray) -> np.ndarray:
+        if self.mode == "scale":
+            return nominal * self.number
+        if self.mode == "offset":
+            return nominal + self.number
+        return np.broadcast_to(self.number, nominal.shape).copy()
+
+
+@dataclass(frozen=True)
+class ParameterSet:
+    """A named assignment of values to Param addresses."""
+
+    values: Mapping[str, Value] = field(default_factory=dict)
+    name: str = ""
+
+    @staticmethod
+    def from_dict(raw: Mapping[str, Any] | None, name: str = "") -> ParameterSet:
+        raw = dict(raw or {})
+        return ParameterSet({k: Value.parse(v, k) for k, v in raw.items()}, name)
+
+    def resolved(self, model: mujoco.MjModel) -> list[tuple[Param, np.ndarray]]:
+        """(Param, (n, width) absolute values) for each entry, against a nominal model."""
+        out = []
+        for address, value in self.values.items():
+            param = resolve(address, model)
+            nominal = param.nominal(model)
+            try:
+                values = value.apply(nominal)
+            except ValueError:
+                raise UserError(
+                    f"{address}: value of shape {value.number.shape} does not fit "
+                    f"{len(param.names)} element(s) of width {param.width}"
+                ) from None
+            out.append((param, values))
+        return out
+
+    def __bool__(self) -> bool:
+        return bool(self.values)

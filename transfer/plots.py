@@ -1,0 +1,29 @@
+"""Plots people would rather look at than read: trajectories of a run."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+
+
+def plot_trajectory(ep, path: Path, title: str = "") -> None:
+    """Forward position, base height and uprightness against time, one line per env."""
+    fig, axes = plt.subplots(3, 1, figsize=(7, 6), sharex=True)
+    axes[0].plot(ep.time_s, ep.base_pos[..., 0])
+    axes[0].set_ylabel("base x [m]")
+    axes[1].plot(ep.time_s, ep.base_pos[..., 2])
+    axes[1].axhline(ep.fall_height_m, color="r", ls="--", lw=0.8, label="fall height")
+    axes[1].set_ylabel("base z [m]")
+    axes[1].legend(loc="lower right", fontsize=8)
+    axes[2].plot(ep.time_s, ep.up_z)
+    axes[2].axhline(0.5, color="r", ls="--", lw=0.8)
+    axes[2].set_ylabel("up-vector z")
+    axes[2].set_xlabel("time [s]")
+    axes[0].set_title(title)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)

@@ -1,0 +1,207 @@
+"""Many environments of one robot on `mujoco.batch.Batch`, each with its own Params.
+
+    sim = Sim(load_robot("littledog"), num_envs=512, seed=0)
+    sim.apply(ParameterSet.from_dict({"body/trunk/mass": "*1.2"}), ids=[0, 1])
+    sim.reset()                      # nominal keyframe, parameter hooks, set_const
+    sim.step(targets)                # (num_envs, nu) controls, control_decimation substeps
+    sim.qpos, sim.qvel               # live (num_envs, nq) / (num_envs, nv) views
+
+Per-environment values live in the batch's expanded model fields (`Batch.expand`) and
+are written only through `robots.params.Param`, always from nominal values, so resets
+never compound. After writes that mj_setConst reads, `set_const` runs only for the
+environments written (it costs 15–35 ms per call on a quadruped).
+
+Per-environment terrain: give `terrain` a list of TerrainSpecs (one per environment);
+each distinct board compiles once and the batch runs each environment on its board's
+model (`Batch.set_models`). Expanded fields are unavailable then, so Params are written
+into per-environment model copies instead (same API, slower writes; meant for
+evaluation over boards, not for DR on the hot path).
+
+Divergence: MuJoCo resets a simulation whose state goes bad (NaN, huge velocity) and
+counts a warning; `step` returns nothing but `diverged` holds the mask of environments
+that diverged during the last step, so callers can end those episodes.
+"""
+
+from __future__ import annotations
+
+import logging
+import os
+from collections.abc import Callable, Sequence
+
+import mujoco
+import numpy as np
+from mujoco.batch import Batch
+
+from robots.graph import NOMINAL_KEY, BodyGraph
+from robots.params import Param, resolve
+from transfer.parameter_set import ParameterSet
+
+log = logging.getLogger(__name__)
+
+# hook run on reset for the ids being reset, before set_const: (sim, ids, rng) -> None
+ResetHook = Callable[["Sim", np.ndarray, np.random.Generator], None]
+_BAD_STATE = [
+    mujoco.mjtWarning.mjWARN_BADQPOS.value,
+    mujoco.mjtWarning.mjWARN_BADQVEL.value,
+    mujoco.mjtWarning.mjWARN_BADQACC.value,
+]
+
+
+class Sim:
+    """num_envs simulations of graph's robot, stepped at the robot's control rate."""
+
+    def __init__(
+        self,
+        graph: BodyGraph,
+        num_envs: int,
+        terrain=None,
+        nthread: int | None = None,
+        seed: int = 0,
+        reset_hooks: Sequence[ResetHook] = (),
+    ):
+        self.graph = graph
+        self.num_envs = int(num_envs)
+        self.decimation = graph.meta.control_decimation
+        self.rng = np.random.default_rng(seed)
+        self.reset_hooks = tuple(reset_hooks)
+        boards = list(terrain) if isinstance(terrain, (list, tuple)) else None
+        first = boards[0] if boards else terrain
+        self.terrains = boards if boards is not None else [terrain] * self.num_envs
+        self.model = graph.compile(first)
+        nthread = os.cpu_count() or 1 if nthread is None else nthread
+        self.batch = Batch(self.model, self.num_envs, nthread)
+        self._models: list[mujoco.MjModel] | None = None
+        if boards is not None:
+            self._use_boards(boards)
+        self.key = self.model.key(NOMINAL_KEY).id
+        self.qpos = self.batch.bind("qpos")
+        self.qvel = self.batch.bind("qvel")
+        self.ctrl = self.batch.bind("ctrl")
+        self.time = self.batch.bind("time")
+        self.qfrc_applied = self.batch.bind("qfrc_applied")
+        self._params: dict[str, Param] = {}
+        self._sets: dict[int, ParameterSet] = {}  # env -> ParameterSet in force
+        self.diverged = np.zeros(self.num_envs, bool)
+        self._warn = self._bad_counts()
+        self.reset()
+
+    @property
+    def dt(self) -> float:
+        """Control period [s]."""
+        return float(self.model.opt.timestep) * self.decimation
+
+    def param(self, address: str) -> Param:
+        """The resolved Param at address (resolved once, then cached)."""
+        if address not in self._params:
+            self._params[address] = resolve(address, self.model)
+        return self._params[address]
+
+    def write(self, address: str, values: np.ndarray, ids: np.ndarray | None = None) -> None:
+        """Absolute values, broadcastable to (len(ids), n, width), for ids (default all)."""
+        param = self.param(address)
+        if self._models is None:
+            param.write(self.batch, values, ids)
+            return
+        sel = np.arange(self.num_envs) if ids is None else np.asarray(ids)
+        values = np.broadcast_to(values, (len(sel), len(param.names), param.width))
+        for k, env in enumerate(sel):
+            param.write_model(self._models[env], values[k])
+
+    def read(self, address: str, ids: np.ndarray | None = None) -> np.ndarray:
+        """(len(ids), n, width) values of a Param as each environment simulates them."""
+        param = self.param(address)
+        if self._models is None:
+            return param.read(self.batch, ids)
+        sel = np.arange(self.num_envs) if ids is None else np.asarray(ids)
+        return np.stack([param.nominal(self._models[e]) for e in sel])
+
+    def nominal(self, address: str) -> np.ndarray:
+        return self.param(address).nominal(self.model)
+
+    def apply(self, pset: ParameterSet, ids: np.ndarray | None = None) -> None:
+        """Write a ParameterSet (relative entries against nominal) to ids, then set_const."""
+        sel = np.arange(self.num_envs) if ids is None else np.asarray(ids)
+        for param, values in pset.resolved(self.model):
+            self._params.setdefault(param.address, param)
+            self.write(param.address, values[None], sel)
+        for env in sel:
+            self._sets[int(env)] = pset
+        self.set_const(sel)
+
+    def set_const(self, ids: np.ndarray) -> None:
+        if self._models is None:
+            self.batch.set_const(np.asarray(ids))
+            return
+        for env in ids:
+            mujoco.mj_setConst(self._models[env], mujoco.MjData(self._models[env]))
+        self.batch.set_models(self._models)
+
+    def reset(self, ids: np.ndarray | None = None) -> None:
+        """Nominal keyframe for ids; reset hooks (DR) write Params; set_const; forward."""
+        sel = np.arange(self.num_envs) if ids is None else np.asarray(ids, dtype=np.int64)
+        if not len(sel):
+            return
+        stage = mujoco.mjtStage.mjSTAGE_NONE.value
+        self.batch.reset(sel, keyframe=np.full(len(sel), self.key), stage=stage)
+        if self.reset_hooks:
+            for hook in self.reset_hooks:
+                hook(self, sel, self.rng)
+            self.set_const(sel)
+        self.batch.forward(sel)
+        self.diverged[sel] = False
+
+    def step(self, ctrl: np.ndarray | None = None) -> None:
+        """Write controls (num_envs, nu) if given, then control_decimation substeps."""
+        if ctrl is not None:
+            self.ctrl[:] = ctrl
+        self.batch.step(nstep=self.decimation)
+        counts = self._bad_counts()
+        self.diverged = counts > self._warn
+        if self.diverged.any():
+            ids = np.flatnonzero(self.diverged)
+            log.warning("simulation diverged in %d env(s) (first: %d); MuJoCo reset them", len(ids), ids[0])
+        self._warn = counts
+
+    def data(self, env: int) -> tuple[mujoco.MjModel, mujoco.MjData]:
+        """Environment env as a plain (MjModel, MjData), forwarded, for rendering or checks."""
+        model = self.batch.get_model(env)
+        data = self.batch.get_data(env)
+        mujoco.mj_forward(model, data)
+        return model, data
+
+    def ground_height(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
+        """Ground height [m] under world points (..., n) of each environment."""
+        from transfer.terrain import generate, height_at
+
+        out = np.zeros(np.broadcast_shapes(np.shape(x), np.shape(y)))
+        cache: dict = {}
+        for env, board in enumerate(self.terrains):
+            if board is None or board.kind == "flat":
+                continue
+            if board not in cache:
+                cache[board] = generate(board)
+            out[..., env] = height_at(cache[board], board, x[..., env], y[..., env])
+        return out
+
+    def nominal_base_pos(self, body: str) -> np.ndarray:
+        """World position of body in the nominal keyframe, (3,)."""
+        import mujoco as mj
+
+        data = mj.MjData(self.model)
+        mj.mj_resetDataKeyframe(self.model, data, self.key)
+        mj.mj_kinematics(self.model, data)
+        return data.body(body).xpos.copy()
+
+    def _bad_counts(self) -> np.ndarray:
+        return self.batch.warning[:, _BAD_STATE, 1].sum(axis=1)
+
+    def _use_boards(self, boards: list) -> None:
+        if len(boards) != self.num_envs:
+            raise ValueError(f"terrain list has {len(boards)} boards for {self.num_envs} environments")
+        compiled: dict = {}
+        for board in boards:
+            if board not in compiled:
+                compiled[board] = self.graph.compile(board)
+        # every environment owns a copy, so its Params can differ from its neighbours'
+        self._models = [compiled[b].__copy__() for b in boards]
+        self.batch.set_models(self._models)
