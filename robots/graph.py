@@ -2,8 +2,9 @@
 
 One source, a model file (MJCF or URDF) plus `robot.yaml` (see `robots.meta`), gives
 every engine its model: `robot_spec()` is the MuJoCo spec of the robot alone (the one
-Pinocchio is built from, `robots.pinocchio_bridge`), `world_spec(terrain)` adds the
-ground, and `compile(terrain)` returns the `MjModel` the simulator runs.
+Pinocchio is built from, `robots.pinocchio_bridge`), `world_spec(ground)` adds the
+ground (a plane, or what a `GroundBuilder` such as `transfer.terrain.board(terrain)`
+adds), and `compile(ground)` returns the `MjModel` the simulator runs.
 
     graph = load_robot("littledog")
     model = graph.compile()                  # MjModel with ground, actuators, keyframe
@@ -19,9 +20,9 @@ from __future__ import annotations
 
 import functools
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING
 
 import mujoco
 import numpy as np
@@ -29,8 +30,8 @@ import numpy as np
 from robots.errors import UserError, did_you_mean
 from robots.meta import ActuatorSpec, RobotMeta
 
-if TYPE_CHECKING:
-    from transfer.terrain import TerrainSpec
+# adds the ground geom named TERRAIN_GEOM to a spec; returns the start x of the robot [m]
+GroundBuilder = Callable[[mujoco.MjSpec, str], float]
 
 TERRAIN_GEOM = "terrain"
 NOMINAL_KEY = "nominal"
@@ -109,34 +110,27 @@ class BodyGraph:
                 )
         return spec
 
-    def world_spec(self, terrain: TerrainSpec | None = None) -> mujoco.MjSpec:
-        """The robot on the ground (a plane, or a terrain board), with its keyframe."""
-        from transfer import terrain as terrain_mod
-
+    def world_spec(self, ground: GroundBuilder | None = None) -> mujoco.MjSpec:
+        """The robot on the ground (a plane, or what ground adds), with its keyframe."""
         spec = self.robot_spec()
         spec.worldbody.add_light(pos=[0, 0, 3], dir=[0, 0, -1], type=mujoco.mjtLightType.mjLIGHT_DIRECTIONAL)
-        if terrain is None or terrain.kind == "flat":
-            terrain_mod.flat_floor(spec, TERRAIN_GEOM)
-        else:
-            terrain_mod.add_terrain(spec, terrain, TERRAIN_GEOM)
-        ground = spec.geom(TERRAIN_GEOM)
-        ground.friction = [self.meta.ground.friction, 0.005, 0.0001]
+        x0 = ground(spec, TERRAIN_GEOM) if ground is not None else _plane(spec, TERRAIN_GEOM)
+        floor = spec.geom(TERRAIN_GEOM)
+        floor.friction = [self.meta.ground.friction, 0.005, 0.0001]
         g = self.meta.ground
         if g.stiffness_n_m is not None:
-            # MuJoCo's direct solref: (-stiffness, -damping)
-            ground.solref = [-g.stiffness_n_m, -(g.damping_n_s_m or 0.0)]
-            # MuJoCo's soft contact with this solref is a spring-damper in constraint
-            # space scaled by the impedance d (modeling.rst, eq:solref_direct), not the
-            # seed's linear ground; the seed's exact hopper lives in transfer.hopper_model.
-            # priority makes the ground's parameters (not the foot's) govern contacts.
-            ground.priority = 1
+            # MuJoCo's direct solref: (-stiffness, -damping). Its soft contact is a
+            # spring-damper in constraint space scaled by the impedance d (modeling.rst,
+            # eq:solref_direct), not the seed's linear ground. priority makes the
+            # ground's parameters (not the foot's) govern contacts.
+            floor.solref = [-g.stiffness_n_m, -(g.damping_n_s_m or 0.0)]
+            floor.priority = 1
         model = _compile(spec, self.meta.model)
-        x0 = 0.0 if terrain is None or terrain.kind == "flat" else terrain.start_x
         spec.add_key(name=NOMINAL_KEY, qpos=self._nominal_qpos(model, x0))
         return spec
 
-    def compile(self, terrain: TerrainSpec | None = None) -> mujoco.MjModel:
-        return _compile(self.world_spec(terrain), self.meta.model)
+    def compile(self, ground: GroundBuilder | None = None) -> mujoco.MjModel:
+        return _compile(self.world_spec(ground), self.meta.model)
 
     def nominal_qpos(self, model: mujoco.MjModel) -> np.ndarray:
         return model.key(NOMINAL_KEY).qpos.copy()
@@ -176,6 +170,11 @@ class BodyGraph:
             elif model.jnt_type[j] in (mujoco.mjtJoint.mjJNT_HINGE.value, mujoco.mjtJoint.mjJNT_SLIDE.value):
                 qpos[adr] = self.meta.nominal_angle(model.joint(j).name)
         return qpos
+
+
+def _plane(spec: mujoco.MjSpec, name: str) -> float:
+    spec.worldbody.add_geom(name=name, type=mujoco.mjtGeom.mjGEOM_PLANE, size=[0, 0, 0.05], condim=3)
+    return 0.0
 
 
 def _parse(path: Path) -> mujoco.MjSpec:
@@ -227,7 +226,10 @@ def _drive(spec: mujoco.MjSpec, joint: mujoco.MjsJoint, act: ActuatorSpec, dt: f
     if limit > 0:
         a.forcerange = [-limit, limit]
         a.forcelimited = mujoco.mjtLimited.mjLIMITED_TRUE
-    if act.kind != "motor" and joint.limited == mujoco.mjtLimited.mjLIMITED_TRUE:
+    if act.ctrl_range is not None:
+        a.ctrlrange = list(act.ctrl_range)
+        a.ctrllimited = mujoco.mjtLimited.mjLIMITED_TRUE
+    elif act.kind != "motor" and joint.limited == mujoco.mjtLimited.mjLIMITED_TRUE:
         a.ctrlrange = list(joint.range)
         a.ctrllimited = mujoco.mjtLimited.mjLIMITED_TRUE
     if act.max_delay_s > 0 or act.delay_s > 0:
@@ -279,7 +281,7 @@ def _named(items, name: str, kind: str):
 
 def load_robot(name_or_path: str | Path) -> BodyGraph:
     """The BodyGraph of a shipped or user robot by name, or of a robot.yaml path."""
-    from robots.registry import find_robot
     from robots.meta import load_meta
+    from robots.registry import find_robot
 
     return BodyGraph(load_meta(find_robot(name_or_path)))

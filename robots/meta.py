@@ -26,6 +26,7 @@ A robot folder holds a model file (MJCF or URDF) and `robot.yaml`:
         gear: 1.0
         delay_s: 0.0              # native MuJoCo actuator delay
         max_delay_s: 0.04         # history buffer length, bounds delay randomization
+        ctrl_range: [-1.0, 1.0]   # optional set-point range; default: the joint's range
 
 Keys are checked: a typo is an error that names the close matches.
 """
@@ -62,6 +63,7 @@ class ActuatorSpec:
     delay_s: float = 0.0
     max_delay_s: float = 0.04
     voltage_v: float = 24.0  # dcmotor supply voltage (sets K and R with the limits)
+    ctrl_range: tuple[float, float] | None = None  # set-point range; default: the joint range
 
     def matches(self, joint: str) -> bool:
         return re.fullmatch(self.joints, joint) is not None

@@ -35,6 +35,7 @@ from mujoco.batch import Batch
 from robots.graph import NOMINAL_KEY, BodyGraph
 from robots.params import Param, resolve
 from transfer.parameter_set import ParameterSet
+from transfer.terrain import compile_world
 
 log = logging.getLogger(__name__)
 
@@ -67,7 +68,7 @@ class Sim:
         boards = list(terrain) if isinstance(terrain, (list, tuple)) else None
         first = boards[0] if boards else terrain
         self.terrains = boards if boards is not None else [terrain] * self.num_envs
-        self.model = graph.compile(first)
+        self.model = compile_world(graph, first)
         nthread = os.cpu_count() or 1 if nthread is None else nthread
         self.batch = Batch(self.model, self.num_envs, nthread)
         self._models: list[mujoco.MjModel] | None = None
@@ -201,7 +202,7 @@ class Sim:
         compiled: dict = {}
         for board in boards:
             if board not in compiled:
-                compiled[board] = self.graph.compile(board)
+                compiled[board] = compile_world(self.graph, board)
         # every environment owns a copy, so its Params can differ from its neighbours'
         self._models = [compiled[b].__copy__() for b in boards]
         self.batch.set_models(self._models)

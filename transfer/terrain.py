@@ -335,3 +335,21 @@ def random_sine_params(rng: np.random.Generator) -> SineTerrain:
         w1=rng.uniform(3.0, 6.0),
         w2=rng.uniform(1.0, 2.0),
     )
+
+
+def board(terrain: TerrainSpec | None):
+    """A `robots.graph.GroundBuilder` for this board: adds it and returns the start x."""
+
+    def build(spec: mujoco.MjSpec, name: str) -> float:
+        if terrain is None or terrain.kind == "flat":
+            flat_floor(spec, name)
+            return 0.0
+        add_terrain(spec, terrain, name)
+        return terrain.start_x
+
+    return build
+
+
+def compile_world(graph, terrain: TerrainSpec | None = None) -> mujoco.MjModel:
+    """graph's robot on this board (flat ground for None), with its nominal keyframe."""
+    return graph.compile(board(terrain))

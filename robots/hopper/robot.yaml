@@ -19,6 +19,7 @@ actuators:
     kp: 2000.0
     kd: 200.0
     torque_limit_nm: 500.0   # a force [N] on a slide joint
+    ctrl_range: [-1000.0, 1000.0]  # x set-point [m]: the slide is unlimited
     max_delay_s: 0.0
   - joints: z                # leg thrust [N], used by the hopping controller in stance
     kind: motor

@@ -1,8 +1,9 @@
 """The LittleDog trot: diagonal leg pairs, feet on half-ellipses, analytic leg IK, PD only.
 
-    model = load_robot("littledog").compile()
+    graph = load_robot("littledog")
+    model = graph.compile()
     data = mujoco.MjData(model); mujoco.mj_resetDataKeyframe(model, data, model.key("nominal").id)
-    trot = TrotController(load_robot("littledog"), model, TrotGait(), speed_m_s=None)
+    trot = TrotController(graph, model, TrotGait(step_length_m=0.025))
     data.ctrl[:] = trot(np.array([data.time]), data.qpos[None], data.qvel[None])[0]
     # ... then 5 mj_step calls (100 Hz set-points, PD servos at 500 Hz inside MuJoCo)
 
@@ -25,6 +26,10 @@ Geometry comes from the compiled model by name: `<leg>_hip` (a child of the base
 at the abduction joint, `<leg>_thigh` at the flexion joint, `<leg>_shin` at the knee and
 the foot geom `<leg>_foot`; the links must be straight along -z at zero angles (checked:
 ValueError otherwise). Actuators are matched to joints by name.
+
+Limits: a foot target out of reach gives the nearest stretched leg (clipped cosines, no
+NaN); the heading term saturates at a yaw error of 0.3 rad; the trot is blind (no terrain
+height, no foot placement), so on rough ground it drifts and can stub its feet.
 """
 
 from __future__ import annotations
@@ -53,7 +58,10 @@ class TrotGait:
     period_s: float = 0.3
     """Duration of one full cycle of a leg [s]."""
     step_length_m: float = 0.025
-    """Fore-aft length L of the foot path [m]; no-slip speed L / (duty · period)."""
+    """Fore-aft length L of the foot path [m]; no-slip speed L / (duty · period).
+
+    LittleDog's default walks at about 0.65 of its no-slip 0.167 m/s (10.7 cm/s on flat
+    ground): the stance legs lag their set-points under the body's weight."""
     step_height_m: float = 0.025
     """Peak foot lift of the swing half-ellipse [m]."""
     stance_height_m: float | None = None
@@ -176,7 +184,7 @@ class TrotController:
             )
         self._columns = np.array([names.index(n) for n in wanted])  # (12,) leg-major
         self._phase = np.array([PHASE_OFFSET[leg] for leg in LEGS])
-        self._left = np.array([1.0 if leg[1] == "L" else -1.0 for leg in LEGS])
+        self._left = np.array([1.0 if leg.endswith("L") else -1.0 for leg in LEGS])  # +1 left side
         # the path is centred on the nominal pose's feet (LittleDog: under the hips)
         q0 = np.array([[graph.meta.nominal_angle(f"{leg}_{j}") for j in LEG_JOINTS] for leg in LEGS])
         self._foot0 = leg_fk(q0, self.geometry)
@@ -213,7 +221,11 @@ class TrotController:
         return targets
 
     def __call__(self, time_s: np.ndarray, qpos: np.ndarray, qvel: np.ndarray) -> np.ndarray:
-        """(nenv,), (nenv, nq), (nenv, nv) -> (nenv, nu) joint position set-points [rad]."""
+        """(nenv,), (nenv, nq), (nenv, nv) -> (nenv, nu) joint position set-points [rad].
+
+        time_s is the time since the gait started [s] (a scalar broadcasts); qvel is
+        not used (it completes the controller signature).
+        """
         qpos = np.asarray(qpos, dtype=float)
         if qpos.ndim != 2:
             raise ValueError(f"qpos must be (nenv, nq), got shape {qpos.shape}")

@@ -1,0 +1,1 @@
+"""System identification from logged rollouts (see the logs/sysid issue)."""
