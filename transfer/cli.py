@@ -22,10 +22,11 @@ from robots.errors import UserError, did_you_mean
 os.environ.setdefault("MUJOCO_GL", "egl")
 CONFIG_DIR = Path(__file__).resolve().parents[1] / "configs"
 
-# subcommand (words) -> (module with `main()`, Hydra config name)
-APPS: dict[tuple[str, ...], tuple[str, str]] = {
-    ("run",): ("transfer.apps.run", "run"),
-    ("bench", "sim"): ("transfer.apps.bench_sim", "bench_sim"),
+# subcommand words -> module whose `main()` is the Hydra app (its config: configs/<name>.yaml)
+APPS: dict[tuple[str, ...], str] = {
+    ("run",): "transfer.apps.run",
+    ("bench", "sim"): "transfer.apps.bench_sim",
+    ("demo",): "transfer.apps.demo",
 }
 USAGE = """usage: s2r COMMAND ...
 
@@ -46,20 +47,23 @@ def main(argv: list[str] | None = None) -> None:
 
         _guard(lambda: robot_main(argv[1:]))
         return
-    for words, (module, config) in sorted(APPS.items(), key=lambda kv: -len(kv[0])):
+    for words, module in sorted(APPS.items(), key=lambda kv: -len(kv[0])):
         if tuple(argv[: len(words)]) == words:
-            import importlib
-
-            app = importlib.import_module(module)
-            args = _with_user_configs(argv[len(words) :])
-            _guard(lambda: _check_choices(args))
-            sys.argv = [f"s2r {' '.join(words)}", *args]
-            _guard(app.main)
+            _run_app(words, module, _with_user_configs(argv[len(words) :]))
             return
     known = sorted({" ".join(w) for w in APPS} | {"robot"})
     print(f"s2r: unknown command {' '.join(argv[:2])!r}{did_you_mean(argv[0], known)}; "
           f"commands: {', '.join(known)}", file=sys.stderr)
     sys.exit(2)
+
+
+def _run_app(words: tuple[str, ...], module: str, args: list[str]) -> None:
+    import importlib
+
+    _guard(lambda: _check_choices(args))
+    app = importlib.import_module(module)
+    sys.argv = [f"s2r {' '.join(words)}", *args]
+    _guard(app.main)
 
 
 def _with_user_configs(args: list[str]) -> list[str]:

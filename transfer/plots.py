@@ -27,3 +27,19 @@ def plot_trajectory(ep, path: Path, title: str = "") -> None:
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
+
+
+def plot_boards(rows: list[dict], path: Path) -> None:
+    """Speed per board, fallen boards in red."""
+    fig, ax = plt.subplots(figsize=(7, 3.2))
+    names = [r["board"] for r in rows]
+    colors = ["tab:red" if r["falls"] else "tab:blue" for r in rows]
+    ax.bar(names, [r["speed_cm_s"] for r in rows], color=colors)
+    ax.axhline(1.2, color="gray", ls=":", lw=1, label="Phase I metric 1.2 cm/s")
+    ax.axhline(7.2, color="gray", ls="--", lw=1, label="Phase III metric 7.2 cm/s")
+    ax.set_ylabel("forward speed [cm/s]")
+    ax.set_title("trot per board (red: fell)")
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)

@@ -1,0 +1,17 @@
+# s2r demo / make demo: the baseline trot over one board of each terrain class
+defaults:
+  - robot: littledog
+  - controller: trot
+  - _self_
+
+boards: [flat, rough, slope, steps, stairs, gap, barrier, logs, rocks]
+height_cm: 4.8       # Learning Locomotion Phase I obstacle height
+seed: 0              # board seed ("A" boards); other seeds are unseen boards
+duration_s: 20.0
+nthread: null
+
+hydra:
+  run:
+    dir: outputs/demo/${now:%Y-%m-%d_%H-%M-%S}
+  job:
+    chdir: false

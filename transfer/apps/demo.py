@@ -1,0 +1,54 @@
+"""`s2r demo` (`make demo`): the LittleDog trot over one board of each terrain class.
+
+    s2r demo                           # defaults: configs/demo.yaml
+    s2r demo height_cm=6.4 seed=7 duration_s=30
+
+All boards run at once, one environment per board (`Sim` with a terrain list). Prints
+forward speed, distance and falls per board; writes `results.json` with one row per
+board and `boards.png`.
+"""
+
+from __future__ import annotations
+
+import logging
+from pathlib import Path
+
+import hydra
+import numpy as np
+from omegaconf import DictConfig
+
+from robots.graph import load_robot
+from transfer.apps.common import hydra_app
+from transfer.episodes import run_episode, summarize
+from transfer.plots import plot_boards
+from transfer.sim import Sim
+from transfer.terrain import TerrainSpec
+
+log = logging.getLogger(__name__)
+
+
+@hydra_app("demo")
+def main(cfg: DictConfig, out: Path) -> dict:
+    graph = load_robot(cfg.robot.name)
+    boards = [TerrainSpec(kind=k, height_cm=0.0 if k == "flat" else float(cfg.height_cm), seed=int(cfg.seed))
+              for k in cfg.boards]
+    sim = Sim(graph, num_envs=len(boards), terrain=boards, nthread=cfg.nthread, seed=int(cfg.seed))
+    controller = hydra.utils.instantiate(cfg.controller, graph=graph, model=sim.model)
+    log.info("trotting over %d boards for %.0f s", len(boards), cfg.duration_s)
+    ep = run_episode(sim, controller, float(cfg.duration_s))
+    m = summarize(ep, sim.ground_height(ep.base_pos[..., 0], ep.base_pos[..., 1]))
+    rows = []
+    print(f"{graph.name}, trot, {cfg.duration_s:g} s per board, obstacles {cfg.height_cm:g} cm, seed {cfg.seed}")
+    print(f"{'board':10s} {'speed cm/s':>11s} {'distance m':>11s} {'fell':>5s} {'time to fall s':>15s}")
+    for i, b in enumerate(boards):
+        row = {"board": b.kind, "height_cm": b.height_cm, "seed": b.seed,
+               "speed_cm_s": float(m["speed_cm_s"][i]), "distance_m": float(m["distance_m"][i]),
+               "falls": int(m["fell"][i]), "time_to_fall_s": None if not m["fell"][i] else float(m["time_to_fall_s"][i])}
+        rows.append(row)
+        ttf = "-" if row["time_to_fall_s"] is None else f"{row['time_to_fall_s']:.1f}"
+        print(f"{b.kind:10s} {row['speed_cm_s']:11.2f} {row['distance_m']:11.2f} {row['falls']:5d} {ttf:>15s}")
+    falls = sum(r["falls"] for r in rows)
+    print(f"mean speed {np.mean([r['speed_cm_s'] for r in rows]):.2f} cm/s, falls {falls}/{len(rows)} boards")
+    plot_boards(rows, out / "boards.png")
+    return {"robot": graph.name, "controller": "trot", "duration_s": float(cfg.duration_s), "rows": rows,
+            "falls": falls, "speed_cm_s": float(np.mean([r["speed_cm_s"] for r in rows]))}
