@@ -27,6 +27,8 @@ APPS: dict[tuple[str, ...], str] = {
     ("run",): "transfer.apps.run",
     ("bench", "sim"): "transfer.apps.bench_sim",
     ("demo",): "transfer.apps.demo",
+    ("eval",): "transfer.apps.eval",
+    ("experiment", "hopper_dr"): "transfer.apps.hopper_dr",
 }
 USAGE = """usage: s2r COMMAND ...
 
@@ -34,6 +36,7 @@ commands:
   robot list|show|check|add   inspect, check and import robots (s2r robot -h)
   run                          run a baseline controller on a robot (Hydra app)
   bench sim                    raw mujoco.batch vs framework env-step throughput
+  experiment hopper_dr         the seed's 1-D hopper domain-randomization experiment
 """
 
 

@@ -59,12 +59,24 @@ def run_episode(sim: Sim, controller: Controller, duration_s: float) -> EpisodeL
     return EpisodeLog(t, pos, up, energy, fall_h)
 
 
-def summarize(ep: EpisodeLog, ground_z: np.ndarray | None = None) -> dict[str, np.ndarray]:
-    """Per-environment metrics; ground_z (T, n) is the ground height under the base."""
+def summarize(
+    ep: EpisodeLog, ground_z: np.ndarray | None = None, goal_distance_m: float | None = None
+) -> dict[str, np.ndarray]:
+    """Per-environment metrics; ground_z (T, n) is the ground height under the base.
+
+    With goal_distance_m, an episode ends when the base has made that much forward
+    progress (`crossed`); a fall after that does not count.
+    """
     height = ep.base_pos[..., 2] - (0.0 if ground_z is None else ground_z)
     fallen = (height < ep.fall_height_m) | (ep.up_z < 0.5)
-    fell = fallen.any(axis=0)
-    first = np.where(fell, fallen.argmax(axis=0), len(ep.time_s) - 1)
+    progress = ep.base_pos[..., 0] - ep.base_pos[:1, :, 0]
+    goal = np.zeros_like(fallen) if goal_distance_m is None else progress >= goal_distance_m
+    last = len(ep.time_s) - 1
+    t_fall = np.where(fallen.any(axis=0), fallen.argmax(axis=0), last + 1)
+    t_goal = np.where(goal.any(axis=0), goal.argmax(axis=0), last + 1)
+    crossed = t_goal < t_fall
+    fell = t_fall < t_goal
+    first = np.minimum(np.minimum(t_fall, t_goal), last)
     n = np.arange(ep.base_pos.shape[1])
     duration = ep.time_s[first] - ep.time_s[0] + (ep.time_s[1] - ep.time_s[0] if len(ep.time_s) > 1 else 0)
     distance = ep.base_pos[first, n, 0] - ep.base_pos[0, n, 0]
@@ -75,6 +87,7 @@ def summarize(ep: EpisodeLog, ground_z: np.ndarray | None = None) -> dict[str, n
         "distance_m": distance,
         "lateral_drift_m": lateral,
         "fell": fell,
+        "crossed": crossed,
         "time_to_fall_s": np.where(fell, duration, np.nan),
         "energy_j": energy,
     }

@@ -36,7 +36,7 @@ class Value:
     def parse(raw: Any, address: str) -> Value:
         if isinstance(raw, str):
             text = raw.strip()
-            mode = {"*": "scale", "x": "scale", "+": "offset", "-": "offset"}.get(text[:1])
+            mode = {"*": "scale", "x": "scale", "+": "offset", "-": "offset"}.get(text[:1], "abs")
             body = text[1:] if text[:1] in "*x+" else text
             try:
                 number = float(body)

@@ -41,6 +41,8 @@ log = logging.getLogger(__name__)
 
 # hook run on reset for the ids being reset, before set_const: (sim, ids, rng) -> None
 ResetHook = Callable[["Sim", np.ndarray, np.random.Generator], None]
+# hook run before every control step (pushes, disturbances): (sim, rng) -> None
+StepHook = Callable[["Sim", np.random.Generator], None]
 _BAD_STATE = [
     mujoco.mjtWarning.mjWARN_BADQPOS.value,
     mujoco.mjtWarning.mjWARN_BADQVEL.value,
@@ -59,20 +61,25 @@ class Sim:
         nthread: int | None = None,
         seed: int = 0,
         reset_hooks: Sequence[ResetHook] = (),
+        step_hooks: Sequence[StepHook] = (),
+        models: Sequence[mujoco.MjModel] | None = None,
     ):
         self.graph = graph
         self.num_envs = int(num_envs)
         self.decimation = graph.meta.control_decimation
         self.rng = np.random.default_rng(seed)
         self.reset_hooks = tuple(reset_hooks)
+        self.step_hooks = tuple(step_hooks)
         boards = list(terrain) if isinstance(terrain, (list, tuple)) else None
         first = boards[0] if boards else terrain
         self.terrains = boards if boards is not None else [terrain] * self.num_envs
-        self.model = compile_world(graph, first)
+        self.model = compile_world(graph, first) if models is None else models[0]
         nthread = os.cpu_count() or 1 if nthread is None else nthread
         self.batch = Batch(self.model, self.num_envs, nthread)
         self._models: list[mujoco.MjModel] | None = None
-        if boards is not None:
+        if models is not None:
+            self._use_models(list(models))
+        elif boards is not None:
             self._use_boards(boards)
         self.key = self.model.key(NOMINAL_KEY).id
         self.qpos = self.batch.bind("qpos")
@@ -155,6 +162,8 @@ class Sim:
         """Write controls (num_envs, nu) if given, then control_decimation substeps."""
         if ctrl is not None:
             self.ctrl[:] = ctrl
+        for hook in self.step_hooks:
+            hook(self, self.rng)
         self.batch.step(nstep=self.decimation)
         counts = self._bad_counts()
         self.diverged = counts > self._warn
@@ -203,6 +212,11 @@ class Sim:
         for board in boards:
             if board not in compiled:
                 compiled[board] = compile_world(self.graph, board)
+        self._use_models([compiled[b] for b in boards])
+
+    def _use_models(self, models: list[mujoco.MjModel]) -> None:
+        if len(models) != self.num_envs:
+            raise ValueError(f"{len(models)} models for {self.num_envs} environments")
         # every environment owns a copy, so its Params can differ from its neighbours'
-        self._models = [compiled[b].__copy__() for b in boards]
+        self._models = [m.__copy__() for m in models]
         self.batch.set_models(self._models)

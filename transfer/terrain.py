@@ -193,6 +193,13 @@ def _rocks(rng, s, y, h, course):
     return z
 
 
+def _sine(rng, s, y, h, course):
+    # the hopper's 1-D terrain (SEEDS.md): seed 0 is the nominal terrain, other seeds
+    # draw its random family; scaled so that a1 + a2 = h (15 cm reproduces the seed)
+    sine = SineTerrain() if rng.bit_generator.seed_seq.entropy == 0 else random_sine_params(rng)
+    return sine(s + 0 * y) * (h / (sine.a1 + sine.a2))
+
+
 _GENERATORS: dict[str, Generator] = {
     "flat": _flat,
     "rough": _rough,
@@ -203,6 +210,7 @@ _GENERATORS: dict[str, Generator] = {
     "barrier": _barrier,
     "logs": _logs,
     "rocks": _rocks,
+    "sine": _sine,
 }
 KINDS = tuple(_GENERATORS)
 """Every terrain kind `TerrainSpec.kind` accepts."""

@@ -1,0 +1,20 @@
+# s2r eval: a controller or policy on every member of a held-out target (transfer/apps/eval.py)
+defaults:
+  - robot: littledog
+  - controller: ${robot}
+  - target: ${robot}_b      # configs/target/<robot>_b.yaml: the robot's held-out target
+  - _self_
+
+episodes: 20
+method: null        # name in the tables; default: the controller's name (trot, hop)
+seed: 0
+nthread: null
+
+hydra:
+  run:
+    dir: outputs/eval/${now:%Y-%m-%d_%H-%M-%S}
+  sweep:
+    dir: multirun/eval/${now:%Y-%m-%d_%H-%M-%S}
+    subdir: ${hydra.job.num}_${hydra.job.override_dirname}
+  job:
+    chdir: false

@@ -1,0 +1,156 @@
+"""Summaries group per body × target × member × method; reports write every file."""
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+from transfer.report import (
+    POOLED,
+    REQUIRED,
+    ReportError,
+    format_table,
+    pairwise_tests,
+    summarize_rows,
+    write_report,
+)
+
+BOARDS = [("rocks", 6.4), ("steps", 8.0), ("gap", 10.5)]
+# success probability per method, so that trot ≫ none on every board
+P_SUCCESS = {"trot": 0.95, "dr": 0.7, "none": 0.1}
+
+
+def _episode(rng, robot, target, member, method, k, **meta):
+    success = bool(rng.random() < P_SUCCESS[method])
+    speed = float(rng.normal(8.0 if success else 0.5, 0.5))
+    return {"robot": robot, "target": target, "member": member, "method": method, "episode": k,
+            "success": success, "speed_cm_s": speed, "distance_m": speed * 0.2, "fell": not success,
+            "time_to_fall_s": None if success else float(rng.uniform(1, 10)), "tracking_error_cm_s": 1.0,
+            "return": float(rng.normal(10.0 * success, 1.0)), "energy_j": 50.0, **meta}
+
+
+def _rows(seed=0, robots=("littledog", "go1"), n=20):
+    rng = np.random.default_rng(seed)
+    rows = []
+    for robot in robots:
+        for board, h in BOARDS:
+            for method in P_SUCCESS:
+                rows += [_episode(rng, robot, "boards", f"{board}_{h}", method, k, board=board, height_cm=h)
+                         for k in range(n)]
+        for mu in (0.4, 0.8, 1.2):
+            for method in ("trot", "dr"):
+                rows += [_episode(rng, robot, "friction", f"mu_{mu}", method, k,
+                                  sweep_param="terrain/friction", sweep_value=mu) for k in range(n)]
+    return rows
+
+
+def test_summary_groups_per_body_target_member_method():
+    rows = _rows()
+    summary = summarize_rows(rows, np.random.default_rng(0))
+    per = [r for r in summary if not r["pooled"]]
+    assert len(per) == 2 * (3 * 3 + 3 * 2)
+    keys = {(r["robot"], r["target"], r["member"], r["method"]) for r in per}
+    assert len(keys) == len(per)
+    row = next(r for r in per if (r["robot"], r["member"], r["method"]) == ("go1", "steps_8.0", "dr"))
+    group = [e for e in rows if (e["robot"], e["member"], e["method"]) == ("go1", "steps_8.0", "dr")]
+    assert row["episodes"] == 20
+    assert row["success_rate"] == pytest.approx(np.mean([e["success"] for e in group]))
+    assert row["speed_ci"][0] <= row["speed_cm_s"] <= row["speed_ci"][1]
+    assert row["success_ci"][0] <= row["success_rate"] <= row["success_ci"][1]
+    assert row["falls"] == sum(e["fell"] for e in group)
+    falls = [e["time_to_fall_s"] for e in group if e["fell"]]
+    assert row["time_to_fall_s"] == (pytest.approx(np.mean(falls)) if falls else None)
+    assert row["board"] == "steps" and row["height_cm"] == 8.0
+    json.dumps(summary, allow_nan=False)
+
+
+def test_pooled_rows_are_marked_and_not_alone():
+    summary = summarize_rows(_rows(), np.random.default_rng(0))
+    pooled = [r for r in summary if r["pooled"]]
+    assert {r["member"] for r in pooled} == {POOLED}
+    assert len(pooled) == 2 * (3 + 2)  # robot × target × method
+    trot = next(r for r in pooled if (r["robot"], r["target"], r["method"]) == ("littledog", "boards", "trot"))
+    assert trot["episodes"] == 60 and trot["members"] == ["rocks_6.4", "steps_8.0", "gap_10.5"]
+    assert "board" not in trot and "height_cm" not in trot
+    assert len(summary) > len(pooled)
+
+
+def test_summary_is_reproducible_with_a_seed():
+    rows = _rows(robots=("littledog",))
+    assert summarize_rows(rows, np.random.default_rng(4)) == summarize_rows(rows, np.random.default_rng(4))
+
+
+def test_missing_key_names_it_and_suggests():
+    rows = _rows(robots=("littledog",), n=2)
+    rows[3]["sucess"] = rows[3].pop("success")
+    with pytest.raises(ReportError, match=r"row 3: missing key 'success' \(did you mean 'sucess'\?\)"):
+        summarize_rows(rows, np.random.default_rng(0))
+    assert "success" in REQUIRED
+
+
+def test_duplicate_episode_and_reserved_member_rejected():
+    rows = _rows(robots=("littledog",), n=2)
+    with pytest.raises(ReportError, match="duplicate episode"):
+        summarize_rows(rows + [dict(rows[0])], np.random.default_rng(0))
+    rows[0]["member"] = POOLED
+    with pytest.raises(ReportError, match="reserved"):
+        summarize_rows(rows, np.random.default_rng(0))
+
+
+def test_pairwise_tests_every_pair_with_holm():
+    tests = pairwise_tests(_rows(), np.random.default_rng(0))
+    # per robot: 3 boards × C(3, 2) + 3 sweep members × C(2, 2)
+    assert len(tests) == 2 * (3 * 3 + 3 * 1)
+    for t in tests:
+        assert t["success_p_holm"] >= t["success_p"] - 1e-15
+        assert t["speed_p_holm"] >= t["speed_p"] - 1e-15
+    strong = [t for t in tests if {t["method_a"], t["method_b"]} == {"trot", "none"}]
+    assert all(t["better"] == "trot" and t["better_success"] == "trot" for t in strong)
+    json.dumps(tests, allow_nan=False)
+
+
+def test_format_table_shows_all_members_and_methods():
+    summary = summarize_rows(_rows(), np.random.default_rng(0))
+    text = format_table(summary)
+    for robot in ("littledog", "go1"):
+        assert f"{robot} / boards" in text and f"{robot} / friction" in text
+    for board, h in BOARDS:
+        assert f"{board}_{h}" in text
+    for member in ("mu_0.4", "mu_0.8", "mu_1.2", "all (pooled)", "trot", "dr", "none", "–"):
+        assert member in text
+    block = text.split("\n\n")[0].splitlines()
+    assert len({len(line) for line in block[1:]}) == 1  # fixed-width columns
+
+
+def test_write_report_writes_every_file(tmp_path):
+    rows = _rows()
+    out = write_report(rows, tmp_path / "rep", "Trot vs DR", np.random.default_rng(0), train_range=(0.6, 1.0))
+    names = ["episodes.csv", "episodes.json", "summary.json", "report.md",
+             "success_by_member.png", "speed_vs_height.png", "robustness.png"]
+    for name in names:
+        assert (tmp_path / "rep" / name).stat().st_size > 0, name
+    assert set(out) == {"rows", "pairwise"}
+    json.dumps(out, allow_nan=False)
+    episodes = json.loads((tmp_path / "rep" / "episodes.json").read_text())
+    assert len(episodes) == len(rows) and episodes[0]["time_to_fall_s"] in (None, rows[0]["time_to_fall_s"])
+    assert len((tmp_path / "rep" / "episodes.csv").read_text().splitlines()) == len(rows) + 1
+    md = (tmp_path / "rep" / "report.md").read_text()
+    assert md.startswith("# Trot vs DR")
+    for robot in ("littledog", "go1"):
+        assert f"## Body: {robot}" in md
+    assert "pooled over members" in md and "pairwise tests" in md
+    for png in names[4:]:
+        assert f"]({png})" in md
+
+
+def test_plots_skipped_without_metadata(tmp_path, caplog):
+    rows = [{k: v for k, v in r.items() if k not in ("board", "height_cm", "sweep_param", "sweep_value")}
+            for r in _rows(robots=("littledog",), n=3)]
+    rows[0]["time_to_fall_s"] = math.nan
+    with caplog.at_level("INFO"):
+        write_report(rows, tmp_path, "bare", np.random.default_rng(0))
+    assert (tmp_path / "success_by_member.png").exists()
+    assert not (tmp_path / "speed_vs_height.png").exists() and not (tmp_path / "robustness.png").exists()
+    assert "skipping speed_vs_height.png" in caplog.text and "skipping robustness.png" in caplog.text
+    assert "speed_vs_height.png: not drawn" in (tmp_path / "report.md").read_text()

@@ -1,0 +1,297 @@
+"""Per-body evaluation reports: summaries with intervals, pairwise tests, files and plots.
+
+    rng = np.random.default_rng(0)
+    summary = summarize_rows(rows, rng)          # one row per robot × target × member × method
+    tests = pairwise_tests(rows, rng)            # every method pair on every member
+    log.info("\\n%s", format_table(summary))     # terminal table, one block per body
+    out = write_report(rows, Path("out"), "Trot vs DR on LittleDog boards", rng)
+
+Input is one dict per episode with at least `REQUIRED` keys, optionally the member
+metadata `MEMBER_META` (`board` class, obstacle `height_cm`, `sweep_param`/`sweep_value`).
+Results are reported per body and per member (e.g. one board), never only pooled: a
+pooled score hides body-specific failures. Pooled rows (member = "all", `pooled: True`)
+are added per robot × target × method; they treat episodes of all members as one sample.
+
+Success rates carry 95 % Wilson intervals; means (speed, return) percentile-bootstrap
+intervals. Pairwise tests compare every two methods on one robot × target × member:
+Fisher's exact test on success and a permutation test on speed (see `transfer.stats`).
+Holm's correction runs over the method pairs of that member, separately for success and
+speed: the family is "which methods differ on this board", as in the LittleDog reports.
+`better` names the method with the higher success rate when that difference is
+significant (Holm p < 0.05), else the faster one when speed differs significantly, else
+None. All outputs are JSON-ready: NaN becomes None. Bootstrap and permutation draws come
+from the given rng in input order, so the same rows and seed give the same report.
+"""
+
+from __future__ import annotations
+
+import csv
+import dataclasses
+import itertools
+import json
+import logging
+import math
+from collections.abc import Iterable
+from pathlib import Path
+
+import numpy as np
+
+from robots.errors import UserError, did_you_mean
+from transfer import report_plots
+from transfer.stats import bootstrap_mean_interval, compare_means, compare_rates, holm, wilson_interval
+
+logger = logging.getLogger(__name__)
+
+IDENTITY = ("robot", "target", "member", "method")
+REQUIRED = IDENTITY + ("episode", "success", "speed_cm_s", "distance_m", "fell", "time_to_fall_s",
+                       "tracking_error_cm_s", "return", "energy_j")
+MEMBER_META = ("board", "height_cm", "sweep_param", "sweep_value")
+POOLED = "all"
+"""Member name of the pooled rows."""
+ALPHA = 0.05
+
+
+class ReportError(UserError, ValueError):
+    """Malformed episode rows; a ValueError, and a one-line UserError for the CLI."""
+
+
+@dataclasses.dataclass(frozen=True)
+class PairTest:
+    """Methods a and b on one robot × target × member; rates in [0, 1], speeds [cm/s]."""
+
+    robot: str
+    target: str
+    member: str
+    method_a: str
+    method_b: str
+    episodes_a: int
+    episodes_b: int
+    success_a: float
+    success_b: float
+    success_p: float
+    success_p_holm: float
+    speed_a: float | None
+    speed_b: float | None
+    speed_p: float | None
+    speed_p_holm: float | None
+    better_success: str | None
+    better_speed: str | None
+    better: str | None
+
+
+def _clean(v):
+    """JSON-ready scalar: numpy scalars to Python, NaN and inf to None."""
+    if isinstance(v, np.generic):
+        v = v.item()
+    if isinstance(v, float) and not math.isfinite(v):
+        return None
+    if isinstance(v, tuple | list):
+        return [_clean(x) for x in v]
+    return v
+
+
+def _check(rows: list[dict]) -> None:
+    if not rows:
+        raise ReportError("no episode rows to report")
+    seen = set()
+    for i, row in enumerate(rows):
+        for key in REQUIRED:
+            if key not in row:
+                raise ReportError(f"episode row {i}: missing key {key!r}{did_you_mean(key, row)}; "
+                                  f"required keys: {', '.join(REQUIRED)}")
+        ident = tuple(row[k] for k in IDENTITY) + (row["episode"],)
+        if ident in seen:
+            raise ReportError(f"episode row {i}: duplicate episode {dict(zip(IDENTITY + ('episode',), ident))}")
+        seen.add(ident)
+
+
+def _group(rows: Iterable[dict], keys: tuple[str, ...]) -> dict[tuple, list[dict]]:
+    """Rows by the values of keys, in order of first appearance."""
+    groups: dict[tuple, list[dict]] = {}
+    for row in rows:
+        groups.setdefault(tuple(row[k] for k in keys), []).append(row)
+    return groups
+
+
+def _values(group: list[dict], key: str) -> np.ndarray:
+    return np.asarray([np.nan if r[key] is None else r[key] for r in group], dtype=float)
+
+
+def _mean(x: np.ndarray) -> float | None:
+    x = x[np.isfinite(x)]
+    return float(x.mean()) if x.size else None
+
+
+def _summarize(key: tuple, group: list[dict], rng: np.random.Generator) -> dict:
+    n = len(group)
+    successes = sum(bool(r["success"]) for r in group)
+    fell = np.asarray([bool(r["fell"]) for r in group])
+    speed, ret = _values(group, "speed_cm_s"), _values(group, "return")
+    row = dict(zip(IDENTITY, key))
+    row.update(
+        pooled=row["member"] == POOLED, episodes=n, successes=successes, success_rate=successes / n,
+        success_ci=list(wilson_interval(successes, n)),
+        speed_cm_s=_mean(speed), speed_ci=_clean(bootstrap_mean_interval(speed, rng)),
+        distance_m=_mean(_values(group, "distance_m")), falls=int(fell.sum()),
+        time_to_fall_s=_mean(_values(group, "time_to_fall_s")[fell]),
+        tracking_error_cm_s=_mean(_values(group, "tracking_error_cm_s")),
+        **{"return": _mean(ret)}, return_ci=_clean(bootstrap_mean_interval(ret, rng)),
+        energy_j=_mean(_values(group, "energy_j")),
+    )
+    if row["pooled"]:
+        row["members"] = list(dict.fromkeys(r["member"] for r in group))
+        return row
+    for meta in MEMBER_META:
+        found = {_clean(r[meta]) for r in group if r.get(meta) is not None}
+        if len(found) == 1:
+            row[meta] = found.pop()
+        elif found:
+            logger.warning("%s: %s differs between episodes (%s); left out", key, meta, sorted(found, key=str))
+    return row
+
+
+def summarize_rows(rows: list[dict], rng: np.random.Generator) -> list[dict]:
+    """One summary per robot × target × member × method, then pooled rows (member "all").
+
+    Raises:
+        ReportError: if a row lacks a `REQUIRED` key or an episode appears twice.
+    """
+    _check(rows)
+    if any(r["member"] == POOLED for r in rows):
+        raise ReportError(f"member name {POOLED!r} is reserved for pooled rows; rename that member")
+    out = [_summarize(k, g, rng) for k, g in _group(rows, IDENTITY).items()]
+    by_method = _group(rows, ("robot", "target", "method"))
+    out += [_summarize((r, t, POOLED, m), g, rng) for (r, t, m), g in by_method.items()]
+    return out
+
+
+def pairwise_tests(rows: list[dict], rng: np.random.Generator, alpha: float = ALPHA) -> list[dict]:
+    """Every pair of methods on every robot × target × member, with Holm-adjusted p-values."""
+    _check(rows)
+    out: list[dict] = []
+    for (robot, target, member), group in _group(rows, IDENTITY[:3]).items():
+        by_method = _group(group, ("method",))
+        pairs = list(itertools.combinations(by_method, 2))
+        raw = []
+        for (a,), (b,) in pairs:
+            ga, gb = by_method[(a,)], by_method[(b,)]
+            sa, sb = (sum(bool(r["success"]) for r in g) for g in (ga, gb))
+            xa, xb = _values(ga, "speed_cm_s"), _values(gb, "speed_cm_s")
+            raw.append((a, b, len(ga), len(gb), sa / len(ga), sb / len(gb), compare_rates(sa, len(ga), sb, len(gb)),
+                        _mean(xa), _mean(xb), compare_means(xa, xb, rng)))
+        success_holm, speed_holm = holm([r[6] for r in raw]), holm([r[9] for r in raw])
+        for (a, b, na, nb, ra, rb, ps, va, vb, pv), hs, hv in zip(raw, success_holm, speed_holm):
+            better_success = (a if ra > rb else b) if hs < alpha else None
+            better_speed = None
+            if va is not None and vb is not None and hv < alpha:  # hv is NaN without speeds
+                better_speed = a if va > vb else b
+            test = PairTest(robot, target, member, a, b, na, nb, ra, rb, ps, hs, va, vb, _clean(pv), _clean(hv),
+                            better_success, better_speed, better_success or better_speed)
+            out.append(dataclasses.asdict(test))
+    return out
+
+
+def _fmt(v, spec: str = ".1f") -> str:
+    return "-" if v is None else format(v, spec)
+
+
+def _rate(row: dict) -> str:
+    lo, hi = row["success_ci"]
+    return f"{100 * row['success_rate']:.0f}% [{100 * lo:.0f}–{100 * hi:.0f}]"
+
+
+def _with_ci(mean, ci) -> str:
+    return "-" if mean is None else f"{mean:.1f} [{_fmt(ci[0])}–{_fmt(ci[1])}]"
+
+
+def format_table(summary_rows: list[dict]) -> str:
+    """Fixed-width table per robot × target: member rows × method columns, `rate [lo–hi]  speed`."""
+    blocks = []
+    for (robot, target), group in _group(summary_rows, ("robot", "target")).items():
+        methods = list(dict.fromkeys(r["method"] for r in group))
+        members = list(dict.fromkeys(r["member"] for r in group if not r["pooled"])) + [POOLED]
+        parts = {(r["member"], r["method"]): (_rate(r), _fmt(r["speed_cm_s"])) for r in group}
+        cols = []
+        for m in methods:
+            cells = [parts.get((k, m), ("-", "")) for k in members]
+            wr, ws = max(len(c[0]) for c in cells), max(len(c[1]) for c in cells)
+            width = max(len(m), wr + 2 + ws)
+            cols.append([f"{m:<{width}}"] + [f"{f'{r:<{wr}}  {s:>{ws}}':<{width}}" for r, s in cells])
+        labels = ["member"] + members[:-1] + [f"{POOLED} (pooled)"]
+        w0 = max(map(len, labels))
+        lines = [f"{robot} / {target}   (success % [95% Wilson]  speed cm/s)"]
+        lines += ["   ".join([f"{lab:<{w0}}"] + [c[i] for c in cols]) for i, lab in enumerate(labels)]
+        blocks.append("\n".join(lines))
+    return "\n\n".join(blocks)
+
+
+def _md_table(header: list[str], body: list[list[str]]) -> list[str]:
+    return ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)] + ["| " + " | ".join(r) + " |" for r in body]
+
+
+def _markdown(title: str, summary: list[dict], pairwise: list[dict], plots: dict[str, bool]) -> str:
+    lines = [f"# {title}", "",
+             "Success: rate with 95 % Wilson interval. Speed [cm/s]: mean with 95 % percentile-bootstrap "
+             "interval. Pairwise: Fisher exact test (success) and permutation test (speed), Holm-adjusted "
+             "over the method pairs of each member. Pooled rows (member `all`) mix all members of a target "
+             "and can hide a failing member: read the per-member tables first.", ""]
+    for robot, body_rows in _group(summary, ("robot",)).items():
+        lines += [f"## Body: {robot[0]}", ""]
+        for (target,), rows in _group(body_rows, ("target",)).items():
+            per = [r for r in rows if not r["pooled"]]
+            lines += [f"### {target}: per member", ""]
+            lines += _md_table(
+                ["member", "board", "height cm", "method", "episodes", "success", "speed cm/s", "falls"],
+                [[r["member"], str(r.get("board", "")), _fmt(r.get("height_cm")), r["method"], str(r["episodes"]),
+                  _rate(r), _with_ci(r["speed_cm_s"], r["speed_ci"]), str(r["falls"])] for r in per])
+            lines += ["", f"### {target}: pooled over members (member `all`)", ""]
+            lines += _md_table(
+                ["method", "members", "episodes", "success", "speed cm/s", "falls"],
+                [[r["method"], str(len(r["members"])), str(r["episodes"]), _rate(r),
+                  _with_ci(r["speed_cm_s"], r["speed_ci"]), str(r["falls"])] for r in rows if r["pooled"]])
+            tests = [t for t in pairwise if t["robot"] == robot[0] and t["target"] == target]
+            lines += ["", f"### {target}: pairwise tests", ""]
+            lines += _md_table(
+                ["member", "a", "b", "success a / b", "p", "p Holm", "speed a / b", "p", "p Holm", "better"],
+                [[t["member"], t["method_a"], t["method_b"],
+                  f"{100 * t['success_a']:.0f}% / {100 * t['success_b']:.0f}%", _fmt(t["success_p"], ".3g"),
+                  _fmt(t["success_p_holm"], ".3g"), f"{_fmt(t['speed_a'])} / {_fmt(t['speed_b'])}",
+                  _fmt(t["speed_p"], ".3g"), _fmt(t["speed_p_holm"], ".3g"), t["better"] or "-"] for t in tests])
+            lines.append("")
+    lines += ["## Plots", ""]
+    lines += [f"![{name}]({name})\n" if ok else f"- {name}: not drawn (the rows lack what it needs)"
+              for name, ok in plots.items()]
+    return "\n".join(lines) + "\n"
+
+
+def _write_csv(rows: list[dict], path: Path) -> None:
+    columns = list(dict.fromkeys(k for r in rows for k in r))
+    with path.open("w", newline="") as f:
+        writer = csv.DictWriter(f, fieldnames=columns, restval="")
+        writer.writeheader()
+        writer.writerows({k: "" if (v := _clean(r[k])) is None else v for k in r} for r in rows)
+
+
+def write_report(rows: list[dict], out_dir: Path, title: str, rng: np.random.Generator,
+                 train_range: tuple[float, float] | None = None) -> dict:
+    """Write episodes.csv/.json, summary.json, report.md and the plots under out_dir.
+
+    Returns:
+        {"rows": summary rows, "pairwise": pairwise tests}, both JSON-ready.
+    """
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    summary = summarize_rows(rows, rng)
+    pairwise = pairwise_tests(rows, rng)
+    episodes = [{k: _clean(v) for k, v in r.items()} for r in rows]
+    _write_csv(rows, out_dir / "episodes.csv")
+    (out_dir / "episodes.json").write_text(json.dumps(episodes, indent=1))
+    (out_dir / "summary.json").write_text(json.dumps({"title": title, "rows": summary, "pairwise": pairwise}, indent=1))
+    plots = {
+        "success_by_member.png": report_plots.plot_success_by_member(summary, out_dir / "success_by_member.png"),
+        "speed_vs_height.png": report_plots.plot_speed_vs_height(summary, out_dir / "speed_vs_height.png"),
+        "robustness.png": report_plots.plot_robustness(summary, out_dir / "robustness.png", train_range),
+    }
+    (out_dir / "report.md").write_text(_markdown(title, summary, pairwise, plots))
+    logger.info("wrote report of %d episodes to %s", len(rows), out_dir)
+    return {"rows": summary, "pairwise": pairwise}
