@@ -2,12 +2,14 @@
 defaults:
   - robot: littledog
   - controller: trot
+  - target: littledog_b
   - _self_
 
 boards: [flat, rough, slope, steps, stairs, gap, barrier, logs, rocks]
 height_cm: 4.8       # Learning Locomotion Phase I obstacle height
 seed: 0              # board seed ("A" boards); other seeds are unseen boards
-duration_s: 20.0
+duration_s: 20.0     # of the tour
+episodes: 10         # per member of the held-out target
 nthread: null
 
 hydra:

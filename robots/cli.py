@@ -70,8 +70,14 @@ def param_table(graph: BodyGraph) -> dict[str, float | list[float]]:
     for b in graph.bodies:
         addresses += [f"geom/{g}/friction" for g in b.geoms if g and b.is_foot]
     for j in graph.actuated_joints:
-        kinds = ("torque_limit", "delay", "gear") if j.actuator.kind == "motor" else ATTRS["actuator"]
-        addresses += [f"actuator/{j.name}/{a}" for a in kinds]
+        a = j.actuator
+        assert a is not None
+        attrs = [x for x in ATTRS["actuator"] if a.kind != "motor" or x not in ("kp", "kd")]
+        if a.kind != "dcmotor" and a.torque_limit_nm <= 0:
+            attrs.remove("torque_limit")
+        if max(a.max_delay_s, a.delay_s) <= 0:
+            attrs.remove("delay")
+        addresses += [f"actuator/{j.name}/{x}" for x in attrs]
     addresses += ["terrain/friction", "option/gravity", "option/timestep"]
     if graph.meta.ground.stiffness_n_m is not None:
         addresses += ["terrain/stiffness", "terrain/damping"]

@@ -126,7 +126,8 @@ class BodyGraph:
             floor.solref = [-g.stiffness_n_m, -(g.damping_n_s_m or 0.0)]
             floor.priority = 1
         model = _compile(spec, self.meta.model)
-        spec.add_key(name=NOMINAL_KEY, qpos=self._nominal_qpos(model, x0))
+        qpos = self._nominal_qpos(model, x0)
+        spec.add_key(name=NOMINAL_KEY, qpos=qpos, ctrl=self._nominal_ctrl(model, qpos))
         return spec
 
     def compile(self, ground: GroundBuilder | None = None) -> mujoco.MjModel:
@@ -159,6 +160,16 @@ class BodyGraph:
                 f"{did_you_mean(self.meta.base_body, names)}; fix 'base_body' in robot.yaml"
             )
         return body
+
+    def _nominal_ctrl(self, model: mujoco.MjModel, qpos: np.ndarray) -> np.ndarray:
+        """Servo set-points holding the nominal pose; zero for torque motors."""
+        ctrl = np.zeros(model.nu)
+        for i in range(model.nu):
+            joint = model.actuator_trnid[i, 0]
+            spec = self.meta.actuator_for(model.joint(joint).name)
+            if spec is not None and spec.kind != "motor":
+                ctrl[i] = qpos[model.jnt_qposadr[joint]]
+        return ctrl
 
     def _nominal_qpos(self, model: mujoco.MjModel, x0: float = 0.0) -> np.ndarray:
         qpos = model.qpos0.copy()

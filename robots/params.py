@@ -211,7 +211,7 @@ def _match(model: mujoco.MjModel, kind: str, pattern: str, address: str) -> tupl
         names = [n for n, _ in elements]
         raise UserError(
             f"Param {address!r}: no {kind} matches {pattern!r}{did_you_mean(pattern, names)}; "
-            f"{kind}s: {', '.join(names[:12])}{' ...' if len(names) > 12 else ''}"
+            f"{'bodies' if kind == 'body' else kind + 's'}: {', '.join(names[:12])}{' ...' if len(names) > 12 else ''}"
         )
     return [n for n, _ in hits], np.array([i for _, i in hits])
 
@@ -234,6 +234,7 @@ def resolve(address: str, model: mujoco.MjModel) -> Param:
         return Param(address, kind, attr, tuple(names), 3, (fw(field, cols),))
     if kind == "joint":
         if attr == "range":
+            _refuse(address, names, model.jnt_limited[ids] == 0, "has no limits (limited=false), so a range does nothing")
             return Param(address, kind, attr, tuple(names), 2, (fw("jnt_range", [0, 1]),))
         dofs = model.jnt_dofadr[ids]
         return Param(address, kind, attr, tuple(names), 1, (_flat(f"dof_{attr}", dofs),))
@@ -244,6 +245,13 @@ def resolve(address: str, model: mujoco.MjModel) -> Param:
             return Param(address, kind, attr, ("option",), 3, (fw("opt.gravity", [0, 1, 2], rows=None),))
         return Param(address, kind, attr, ("option",), 1, (fw("opt.timestep", [0], rows=None),))
     return _actuator_param(address, attr, names, ids, model, fw)
+
+
+def _refuse(address: str, names, bad: np.ndarray, why: str) -> None:
+    """A Param that MuJoCo would silently ignore is an error, not a no-op."""
+    if np.any(bad):
+        first = [n for n, b in zip(names, np.atleast_1d(bad)) if b][0]
+        raise UserError(f"Param {address!r}: {first!r} {why}; narrow the regex to elements that have it")
 
 
 def _flat(field: str, rows: np.ndarray) -> FieldWrite:
@@ -273,6 +281,8 @@ def _actuator_param(address, attr, names, ids, model, fw) -> Param:
     dc = np.flatnonzero(gain == _DCMOTOR)
     pd = np.flatnonzero((gain == 0) & (model.actuator_biastype[ids] == 1))
     if attr == "delay":
+        _refuse(address, names, model.actuator_history[ids, 0] == 0,
+                "has no control history; set max_delay_s > 0 in robot.yaml to make its delay a Param")
         return Param(address, "actuator", attr, tuple(names), 1, (_flat("actuator_delay", ids),))
     if attr == "gear":
         return Param(address, "actuator", attr, tuple(names), 1, (fw("actuator_gear", [0]),))
@@ -294,6 +304,8 @@ def _actuator_param(address, attr, names, ids, model, fw) -> Param:
         return Param(address, "actuator", attr, tuple(names), 1, tuple(writes))
     # torque_limit: forcerange [-v, v]; a DC motor's stall torque K·Vmax/R
     rest = np.setdiff1d(np.arange(len(ids)), dc)
+    _refuse(address, [names[i] for i in rest], model.actuator_forcelimited[ids[rest]] == 0,
+            "has no torque limit (torque_limit_nm: 0 in robot.yaml), so writing one does nothing")
     if len(rest):
         writes.append(fw("actuator_forcerange", [0], -np.ones((len(rest), 1)), rest, ids[rest]))
         writes.append(fw("actuator_forcerange", [1], np.ones((len(rest), 1)), rest, ids[rest]))

@@ -89,9 +89,6 @@ actuators:
     velocity_limit_rad_s: 20.0
 """
 
-BIPED_MASS_KG = {"pelvis": 2.0, "L_thigh": 0.3, "L_shin": 0.2, "R_thigh": 0.3, "R_shin": 0.2}
-
-
 def write_robot(root: Path, xml: str, yaml_text: str, model_name: str = "model.xml") -> Path:
     """A robot folder at root with model_name and robot.yaml; returns robot.yaml's path."""
     root.mkdir(parents=True, exist_ok=True)
@@ -137,3 +134,17 @@ def broken_robot(tmp_path) -> Path:
     """robot.yaml of a robot whose MJCF is malformed (mismatched closing tag)."""
     xml = '<mujoco><worldbody><body name="a"><geom size=".1"/></body></worldbdy></mujoco>\n'
     return write_robot(tmp_path / "broken", xml, "name: broken\nmodel: bad.xml\n", "bad.xml")
+
+
+@pytest.fixture(autouse=True)
+def _restore_logging():
+    """Hydra apps run in-process attach handlers to closed streams: take them off after."""
+    import logging
+
+    root = logging.getLogger()
+    handlers, level = list(root.handlers), root.level
+    yield
+    for h in list(root.handlers):
+        if h not in handlers:
+            root.removeHandler(h)
+    root.setLevel(level)

@@ -104,7 +104,7 @@ def test_reset_hook_scaling_mass_from_nominal_never_compounds(biped):
     assert np.all((mass >= 0.8 * 2.0) & (mass <= 1.2 * 2.0))
     np.testing.assert_array_equal(mass, 2.0 * samples[-1])
     # the hook's set_const: the subtree masses follow the sampled masses
-    legs = sum(v for k, v in (("L_thigh", 0.3), ("L_shin", 0.2), ("R_thigh", 0.3), ("R_shin", 0.2)))
+    legs = 0.3 + 0.2 + 0.3 + 0.2  # thighs and shins [kg]
     subtree = sim.batch.expanded("body_subtreemass")[:, sim.model.body("pelvis").id]
     np.testing.assert_allclose(subtree, mass + legs, rtol=1e-12)
     sim.reset([1])  # only env 1 draws again
@@ -122,7 +122,7 @@ def test_set_const_updates_derived_quantities_per_env(biped):
     sim.set_const(np.array([1]))
     subtree = sim.batch.expanded("body_subtreemass")[:, pelvis]
     np.testing.assert_allclose(subtree, [total, total + 3.0, total], rtol=1e-12)
-    # the derived mass governs the dynamics: a free fall's weight is the new total
+    # the plain model handed out for env 1 (rendering, checks) carries the derived value too
     m1, _ = sim.data(1)
     assert m1.body_subtreemass[pelvis] == pytest.approx(total + 3.0)
 

@@ -5,7 +5,8 @@
 
 The base is the robot's base body (robot.yaml `base_body`, else the first body). A fall
 is the base dropping below `fall_height_m` above the ground (default half the nominal
-base height) or tilting more than 60° (up-vector z below 0.5); the first fall ends that
+base height), tilting more than 60° (up-vector z below 0.5), or the simulation
+diverging (MuJoCo resets it, so its later samples mean nothing); the first fall ends that
 environment's episode (its later samples are ignored). Speed is forward (+x) distance
 over the time until the fall, or the whole duration.
 """
@@ -26,13 +27,14 @@ Controller = Callable[[np.ndarray, np.ndarray, np.ndarray], np.ndarray]
 
 @dataclass(frozen=True)
 class EpisodeLog:
-    """Samples at the control rate: time (T,), base_pos (T, n, 3), up_z (T, n), energy (T, n)."""
+    """Samples at the control rate: time (T,), base_pos (T, n, 3), up_z (T, n), energy_j (T, n)."""
 
     time_s: np.ndarray
     base_pos: np.ndarray
     up_z: np.ndarray
     energy_j: np.ndarray
     fall_height_m: float
+    diverged: np.ndarray  # (T, n): MuJoCo reset the simulation in that step (counts as a fall)
 
 
 def run_episode(sim: Sim, controller: Controller, duration_s: float) -> EpisodeLog:
@@ -47,16 +49,18 @@ def run_episode(sim: Sim, controller: Controller, duration_s: float) -> EpisodeL
     pos = np.zeros((nsteps, sim.num_envs, 3))
     up = np.zeros((nsteps, sim.num_envs))
     energy = np.zeros((nsteps, sim.num_envs))
+    diverged = np.zeros((nsteps, sim.num_envs), bool)
     for k in range(nsteps):
         sim.step(controller(sim.time, sim.qpos, sim.qvel))
         t[k] = sim.time[0]
+        diverged[k] = sim.diverged
         pos[k] = xpos[:, body]
         up[k] = xmat[:, body, 8]
         # mechanical work of the actuators over the control step [J]
         energy[k] = np.abs(force * vel).sum(axis=1) * sim.dt
     meta = sim.graph.meta
     fall_h = meta.fall_height_m if meta.fall_height_m is not None else 0.5 * meta.base_height_m
-    return EpisodeLog(t, pos, up, energy, fall_h)
+    return EpisodeLog(t, pos, up, energy, fall_h, diverged)
 
 
 def summarize(
@@ -68,7 +72,7 @@ def summarize(
     progress (`crossed`); a fall after that does not count.
     """
     height = ep.base_pos[..., 2] - (0.0 if ground_z is None else ground_z)
-    fallen = (height < ep.fall_height_m) | (ep.up_z < 0.5)
+    fallen = (height < ep.fall_height_m) | (ep.up_z < 0.5) | ep.diverged
     progress = ep.base_pos[..., 0] - ep.base_pos[:1, :, 0]
     goal = np.zeros_like(fallen) if goal_distance_m is None else progress >= goal_distance_m
     last = len(ep.time_s) - 1

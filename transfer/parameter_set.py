@@ -47,11 +47,15 @@ class Value:
                     f"{address}: value {raw!r} is not a number, '*scale' or '+offset' "
                     "(e.g. 3.5, '*1.2', '+0.01')"
                 )
-            return Value(mode, np.asarray(number))
-        try:
-            return Value("abs", np.asarray(raw, dtype=float))
-        except (TypeError, ValueError):
-            raise UserError(f"{address}: value {raw!r} is not a number or list of numbers") from None
+            value = Value(mode, np.asarray(number))
+        else:
+            try:
+                value = Value("abs", np.asarray(raw, dtype=float))
+            except (TypeError, ValueError):
+                raise UserError(f"{address}: value {raw!r} is not a number or list of numbers") from None
+        if not np.isfinite(value.number).all():
+            raise UserError(f"{address}: value {raw!r} is not finite (null, nan or inf); give a number")
+        return value
 
     def apply(self, nominal: np.ndarray) -> np.ndarray:
         if self.mode == "scale":

@@ -90,7 +90,6 @@ class Sim:
         self._params: dict[str, Param] = {}
         self._sets: dict[int, ParameterSet] = {}  # env -> ParameterSet in force
         self.diverged = np.zeros(self.num_envs, bool)
-        self._warn = self._bad_counts()
         self.reset()
 
     @property
@@ -164,13 +163,14 @@ class Sim:
             self.ctrl[:] = ctrl
         for hook in self.step_hooks:
             hook(self, self.rng)
+        # MuJoCo resets a diverged simulation and counts a warning: clear the counts so
+        # that every divergence, not only the first, shows in this step's mask
+        self.batch.warning[:, _BAD_STATE, 1] = 0
         self.batch.step(nstep=self.decimation)
-        counts = self._bad_counts()
-        self.diverged = counts > self._warn
+        self.diverged = self._bad_counts() > 0
         if self.diverged.any():
             ids = np.flatnonzero(self.diverged)
             log.warning("simulation diverged in %d env(s) (first: %d); MuJoCo reset them", len(ids), ids[0])
-        self._warn = counts
 
     def data(self, env: int) -> tuple[mujoco.MjModel, mujoco.MjData]:
         """Environment env as a plain (MjModel, MjData), forwarded, for rendering or checks."""

@@ -7,8 +7,9 @@
 
 Each run writes `config.yaml` (the resolved config) before it starts and
 `results.json` (every figure it printed) when it ends, both in Hydra's run directory.
-A `UserError` becomes one line on stderr and exit status 1 (in a multirun, the job is
-marked failed in `error.txt` and the sweep goes on).
+A `UserError` becomes one line on stderr and exit status 1. In a multirun a failed job
+(any exception) is recorded in its `error.txt` and the sweep goes on; re-running the
+sweep into the same `hydra.sweep.dir` skips the jobs that already wrote `results.json`.
 """
 
 from __future__ import annotations
@@ -17,6 +18,7 @@ import functools
 import json
 import logging
 import sys
+import traceback
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
@@ -44,6 +46,9 @@ def hydra_app(config_name: str) -> Callable[[App], Callable[[], None]]:
         def task(cfg: DictConfig) -> None:
             hc = HydraConfig.get()
             out = Path(hc.runtime.output_dir)
+            if hc.mode == RunMode.MULTIRUN and (out / "results.json").is_file():
+                log.info("skipping %s: it finished in an earlier run of this sweep", out)
+                return
             try:
                 resolved = OmegaConf.to_container(cfg, resolve=True)
             except Exception as err:  # omegaconf raises many types for bad interpolations
@@ -55,6 +60,13 @@ def hydra_app(config_name: str) -> Callable[[App], Callable[[], None]]:
             except UserError as err:
                 _fail(out, str(err), hc.mode)
                 return
+            except Exception:
+                if hc.mode != RunMode.MULTIRUN:
+                    raise
+                # one broken job must not stop the sweep: record it, let the others run
+                _fail(out, traceback.format_exc(), hc.mode)
+                return
+            (out / "error.txt").unlink(missing_ok=True)
             write_results(out, results)
 
         return task

@@ -1,11 +1,15 @@
-"""`s2r demo` (`make demo`): the LittleDog trot over one board of each terrain class.
+"""`s2r demo` (`make demo`): the main job on the shipped default.
 
     s2r demo                           # defaults: configs/demo.yaml
-    s2r demo height_cm=6.4 seed=7 duration_s=30
+    s2r demo height_cm=6.4 episodes=20
 
-All boards run at once, one environment per board (`Sim` with a terrain list). Prints
-forward speed, distance and falls per board; writes `results.json` with one row per
-board and `boards.png`.
+1. A tour: the LittleDog trot over one board of each terrain class, all boards at once
+   (one environment per board, `Sim` with a terrain list): speed, distance and falls
+   per board, `boards.png`.
+2. The held-out evaluation: the trot on every member of `target` (littledog_b: unseen B
+   boards at the LittleDog evaluation heights on a perturbed robot), `episodes` each,
+   per-board success with 95% intervals and speed; `report.md` and plots.
+`results.json` holds the tour's `tour` rows and the evaluation's `rows`.
 """
 
 from __future__ import annotations
@@ -20,8 +24,11 @@ from omegaconf import DictConfig
 from robots.graph import load_robot
 from transfer.apps.common import hydra_app
 from transfer.episodes import run_episode, summarize
+from transfer.evaluate import evaluate
 from transfer.plots import plot_boards
+from transfer.report import format_table, write_report
 from transfer.sim import Sim
+from transfer.targets import Target
 from transfer.terrain import TerrainSpec
 
 log = logging.getLogger(__name__)
@@ -50,5 +57,13 @@ def main(cfg: DictConfig, out: Path) -> dict:
     falls = sum(r["falls"] for r in rows)
     print(f"mean speed {np.mean([r['speed_cm_s'] for r in rows]):.2f} cm/s, falls {falls}/{len(rows)} boards")
     plot_boards(rows, out / "boards.png")
-    return {"robot": graph.name, "controller": "trot", "duration_s": float(cfg.duration_s), "rows": rows,
-            "falls": falls, "speed_cm_s": float(np.mean([r["speed_cm_s"] for r in rows]))}
+    tour = {"rows": rows, "falls": falls, "speed_cm_s": float(np.mean([r["speed_cm_s"] for r in rows]))}
+
+    target = Target.from_config(cfg.target)
+    print(f"\nheld-out target {target.name}: {len(target.members)} members x {cfg.episodes} episodes")
+    episodes = evaluate(graph, target, lambda g, m: hydra.utils.instantiate(cfg.controller, graph=g, model=m),
+                        "trot", int(cfg.episodes), int(cfg.seed), cfg.nthread)
+    report = write_report(episodes, out / "heldout", f"{graph.name} on {target.name}", np.random.default_rng(0))
+    print(format_table(report["rows"]))
+    print(f"report in {out / 'heldout' / 'report.md'}")
+    return {"robot": graph.name, "controller": "trot", "tour": tour, **report}
