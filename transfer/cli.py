@@ -3,6 +3,7 @@
     s2r robot list | show NAME [--json] | check NAME_OR_PATH | add PATH --name NAME
     s2r run robot=littledog controller=trot terrain=flat duration_s=10
     s2r bench sim robot=littledog num_envs=512
+    s2r dr show robot=littledog dr=wide
     s2r run -m robot=hopper,littledog      # Hydra multirun
 
 Experiment subcommands take Hydra overrides (`key=value`, `-m`), write their resolved
@@ -29,6 +30,12 @@ APPS: dict[tuple[str, ...], str] = {
     ("demo",): "transfer.apps.demo",
     ("eval",): "transfer.apps.eval",
     ("experiment", "hopper_dr"): "transfer.apps.hopper_dr",
+    ("dr", "show"): "transfer.apps.dr_show",
+}
+# utility subcommands with plain flags -> module whose `main(argv)` runs them
+UTILITIES: dict[str, str] = {
+    "robot": "robots.cli",
+    "report": "transfer.aggregate",
 }
 USAGE = """usage: s2r COMMAND ...
 
@@ -36,7 +43,11 @@ commands:
   robot list|show|check|add   inspect, check and import robots (s2r robot -h)
   run                          run a baseline controller on a robot (Hydra app)
   bench sim                    raw mujoco.batch vs framework env-step throughput
+  dr show                      list a DR config's terms with absolute bounds (Hydra app)
   experiment hopper_dr         the seed's 1-D hopper domain-randomization experiment
+  demo                         the main job (make demo)
+  eval                         a controller on every member of a held-out target
+  report DIR                   one per-body report over every run under DIR
 """
 
 
@@ -45,16 +56,17 @@ def main(argv: list[str] | None = None) -> None:
     if not argv or argv[0] in ("-h", "--help"):
         print(USAGE)
         sys.exit(0 if argv else 2)
-    if argv[0] == "robot":
-        from robots.cli import main as robot_main
+    if argv[0] in UTILITIES:
+        import importlib
 
-        _guard(lambda: robot_main(argv[1:]))
+        utility = importlib.import_module(UTILITIES[argv[0]])
+        _guard(lambda: utility.main(argv[1:]))
         return
     for words, module in sorted(APPS.items(), key=lambda kv: -len(kv[0])):
         if tuple(argv[: len(words)]) == words:
             _run_app(words, module, _with_user_configs(argv[len(words) :]))
             return
-    known = sorted({" ".join(w) for w in APPS} | {"robot"})
+    known = sorted({" ".join(w) for w in APPS} | set(UTILITIES))
     print(f"s2r: unknown command {' '.join(argv[:2])!r}{did_you_mean(argv[0], known)}; "
           f"commands: {', '.join(known)}", file=sys.stderr)
     sys.exit(2)
