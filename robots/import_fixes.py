@@ -78,16 +78,13 @@ def resolve_file(name: str, source: Path, assetdir: str = "") -> Path:
     for every dir above the source file, on $ROS_PACKAGE_PATH and in example-robot-data.
     """
     if name.startswith("file://"):
-        name = name[len("file://"):]
+        name = name[len("file://") :]
     if name.startswith("package://"):
-        pkg, _, rest = name[len("package://"):].partition("/")
-        tried = []
+        pkg, _, rest = name[len("package://") :].partition("/")
         for root in _package_roots(source):
             for cand in (root / pkg / rest, root / rest if root.name == pkg else None):
-                if cand is not None:
-                    tried.append(cand)
-                    if cand.is_file():
-                        return cand
+                if cand is not None and cand.is_file():
+                    return cand
         raise UserError(
             f"{source.name}: mesh {name!r} not found: no folder {pkg!r} above {source.parent} "
             f"or in example-robot-data holds {rest!r}; put the package folder next to the model "
@@ -107,18 +104,21 @@ def resolve_assets(spec: mujoco.MjSpec, source: Path) -> list[str]:
     for mesh in list(spec.meshes):
         if not mesh.file:
             continue
-        path = resolve_file(mesh.file, source, spec.compiler.meshdir)
-        if path.suffix.lower() in MESH_SUFFIXES:
-            mesh.file = str(path)
+        suffix = Path(mesh.file).suffix.lower()
+        if suffix in MESH_SUFFIXES:
+            mesh.file = str(resolve_file(mesh.file, source, spec.compiler.meshdir))
             continue
         users = [g for g in spec.geoms if g.meshname == mesh.name]
         links = sorted({g.parent.name for g in users})
+        if users:
+            _note(
+                notes,
+                f"mesh {Path(mesh.file).name}: MuJoCo cannot read {suffix} meshes; dropped its "
+                f"{len(users)} geom(s) on {', '.join(links)} (inertials kept)",
+            )
         for geom in users:
             spec.delete(geom)
         spec.delete(mesh)
-        if users:
-            _note(notes, f"mesh {path.name}: MuJoCo cannot read {path.suffix} meshes; dropped its "
-                         f"{len(users)} geom(s) on {', '.join(links)} (inertials kept)")
     for asset in (*spec.textures, *spec.hfields):
         if asset.file:
             asset.file = str(resolve_file(asset.file, source, spec.compiler.texturedir))
@@ -169,15 +169,20 @@ def fix_inertias(spec: mujoco.MjSpec, urdf: bool) -> list[str]:
             massless = body.mass == 0 and np.all(np.abs(p) == 0)
             if not massless and (p[0] <= 0 or p[0] + p[1] < p[2] * (1 - 1e-9)):
                 new = max(float(np.mean(p)), INERTIA_FLOOR)
-                why = ("is not positive definite" if p[0] <= 0
-                       else "breaks the triangle inequality A + B >= C")
-                _note(notes, f"link {body.name!r}: inertia {_inertia_str(body)} {why} "
-                             f"(principal moments {np.array2string(p, precision=3)}); set to {new:.3g}·I")
+                why = "is not positive definite" if p[0] <= 0 else "breaks the triangle inequality A + B >= C"
+                _note(
+                    notes,
+                    f"link {body.name!r}: inertia {_inertia_str(body)} {why} "
+                    f"(principal moments {np.array2string(p, precision=3)}); set to {new:.3g}·I",
+                )
                 _set_isotropic(body, new)
         if body.joints and not _static_mass(body, urdf) > 0:  # NaN (inferred) passes
             had = "has no inertial" if not body.explicitinertial else "is massless"
-            _note(notes, f"link {body.name!r} {had} but moves (joint {body.joints[0].name!r}); "
-                         f"set mass {MASS_FLOOR_KG:g} kg, inertia {INERTIA_FLOOR:g}·I")
+            _note(
+                notes,
+                f"link {body.name!r} {had} but moves (joint {body.joints[0].name!r}); "
+                f"set mass {MASS_FLOOR_KG:g} kg, inertia {INERTIA_FLOOR:g}·I",
+            )
             body.explicitinertial = True
             body.mass = MASS_FLOOR_KG
             body.ipos = [0.0, 0.0, 0.0]
@@ -224,8 +229,11 @@ def _foot_geom(spec: mujoco.MjSpec, body: mujoco.MjsBody, notes: list[str]) -> m
         return geoms[0]
     link = float(np.linalg.norm(body.pos))
     radius = float(np.clip(0.1 * link, 0.005, 0.03))
-    _note(notes, f"foot link {body.name!r} has no collision geom; added a sphere of radius {radius:.3g} m "
-                 "at its origin")
+    _note(
+        notes,
+        f"foot link {body.name!r} has no collision geom; added a sphere of radius {radius:.3g} m "
+        "at its origin",
+    )
     return body.add_geom(type=_GEOM.mjGEOM_SPHERE, size=[radius, 0, 0])
 
 
@@ -256,8 +264,10 @@ def find_feet(
             geom, body = spec.geom(name), spec.body(name)
             if geom is None and body is None:
                 known = [g.name for g in spec.geoms if g.name] + [b.name for b in spec.bodies]
-                raise UserError(f"foot {name!r} is neither a geom nor a link of the model"
-                                f"{did_you_mean(name, known)}; fix feet=[...] (--feet)")
+                raise UserError(
+                    f"foot {name!r} is neither a geom nor a link of the model"
+                    f"{did_you_mean(name, known)}; fix feet=[...] (--feet)"
+                )
             if geom is None:
                 geom = _foot_geom(spec, body, notes)
                 _name_foot(spec, geom, body.name)
@@ -266,8 +276,11 @@ def find_feet(
     rx = re.compile(pattern)
     links = [b for b in spec.bodies if b.name in moving and rx.fullmatch(b.name)]
     below = {d.name for b in links for d in b.find_all("body") if d.name != b.name}
-    named = [g for g in spec.geoms if g.name and rx.fullmatch(g.name) and _is_collision(g)
-             and g.parent.name in moving]
+    named = [
+        g
+        for g in spec.geoms
+        if g.name and rx.fullmatch(g.name) and _is_collision(g) and g.parent.name in moving
+    ]
     feet = list(named)
     for link in links:
         if link.name in below or any(g in named for g in _welded_geoms(link)):
@@ -304,8 +317,10 @@ def fit_foot_spheres(spec: mujoco.MjSpec, feet: list[mujoco.MjsGeom]) -> list[st
         if half.min() < 0.5 * half.max():
             logger.info("foot %s: mesh is not round (half extents %s); kept as a mesh", geom.name, half)
             continue
-        msg = (f"foot {geom.name!r}: mesh {geom.meshname} replaced by a sphere of radius "
-               f"{half.max():.4g} m at its bounding-box centre")
+        msg = (
+            f"foot {geom.name!r}: mesh {geom.meshname} replaced by a sphere of radius "
+            f"{half.max():.4g} m at its bounding-box centre"
+        )
         logger.info(msg)
         notes.append(msg)
         geom.type = _GEOM.mjGEOM_SPHERE

@@ -2,16 +2,22 @@
 
     qpos, depth = nominal_qpos(model, foot_ids, authored_pose, floating=True)
     base_height_m = base_height(model, qpos, foot_ids)
-    entries, notes = actuator_entries(model, qpos, velocity_limits, hints, depth)
+    entries, notes = actuator_entries(model, qpos, foot_ids, velocity_limits, hints, depth)
 
 The model is the robot alone with its base at the origin (free joint at identity), so
 positions are in the base frame [m]. The standing pose comes from damped least squares
-on all legs at once (J stacked over the feet, base dofs fixed): first every foot is
-pulled far below its hip to measure the reach, then placed under the hip (x of the
-leg's first pitch joint, y of the foot in the seed pose) at STAND_FRACTION of the smallest
-reach, so the trunk stands level. The seed bends the last two joints of each leg
-(+0.3, -0.6 rad), which keeps a straight leg out of its singularity and chooses the
-knee-behind-hip branch where the limits allow both.
+on all legs at once (J stacked over the feet, base dofs fixed, joints clipped into their
+ranges): each leg first reaches for a point one leg length (the sum of its segment
+lengths) below its hip, xy weighted 10 times z, which measures how far down it gets
+under the hip; then every foot goes under its hip (x of the leg's first pitch joint, y
+of the foot in the seed pose) at STAND_FRACTION of the smallest such reach, so that the
+trunk stands level. The seed bends the last two joints of each leg by (+0.3, -0.6) rad,
+which keeps a straight leg out of its singularity and picks the knee-behind-hip branch
+where the limits allow both.
+
+Gains: see `actuator_entries`. The stance torque is the static one with the weight
+shared by the feet in least-norm fashion (`stance_torques`); a robot whose stance needs
+more than a torque limit is reported, not fixed.
 """
 
 from __future__ import annotations
@@ -52,8 +58,11 @@ def _chains(model: mujoco.MjModel, foot_ids: list[int]) -> list[list[int]]:
     for g in foot_ids:
         joints, body = [], model.geom_bodyid[g]
         while body > 0:
-            joints += [j for j in range(model.njnt) if model.jnt_bodyid[j] == body
-                       and model.jnt_type[j] in _JOINT_TYPES][::-1]
+            joints += [
+                j
+                for j in range(model.njnt)
+                if model.jnt_bodyid[j] == body and model.jnt_type[j] in _JOINT_TYPES
+            ][::-1]
             body = model.body_parentid[body]
         chains.append(joints[::-1])
     return chains
@@ -106,18 +115,24 @@ def nominal_qpos(
     data = mujoco.MjData(model)
     chains = _chains(model, foot_ids)
     for chain in chains:
-        for j, bend in zip(chain[-2:], (0.3, -0.6)[-len(chain[-2:]):], strict=True):
+        for j, bend in zip(chain[-2:], (0.3, -0.6)[-len(chain[-2:]) :], strict=True):
             qpos[model.jnt_qposadr[j]] = np.clip(qpos[model.jnt_qposadr[j]] + bend, *_bounds(model, j))
     data.qpos[:] = qpos
     mujoco.mj_kinematics(model, data)
-    hips = np.array([_hip(data, c) if c else data.geom_xpos[g] for c, g in zip(chains, foot_ids, strict=True)])
+    hips = np.array(
+        [_hip(data, c) if c else data.geom_xpos[g] for c, g in zip(chains, foot_ids, strict=True)]
+    )
     targets = np.column_stack([hips[:, 0], data.geom_xpos[foot_ids, 1], hips[:, 2]])
     joints = sorted({j for c in chains for j in c})
     seed = qpos.copy()
     # the chain's segment lengths bound the reach; stay under the hip while reaching for it
-    length = [np.linalg.norm(np.diff(np.vstack([data.xanchor[c], data.geom_xpos[g]]), axis=0), axis=1).sum()
-              for c, g in zip(chains, foot_ids, strict=True)]
-    _solve(model, data, qpos.copy(), foot_ids, targets - np.outer(length, [0, 0, 1]), joints, (10.0, 10.0, 1.0))
+    length = [
+        np.linalg.norm(np.diff(np.vstack([data.xanchor[c], data.geom_xpos[g]]), axis=0), axis=1).sum()
+        for c, g in zip(chains, foot_ids, strict=True)
+    ]
+    _solve(
+        model, data, qpos.copy(), foot_ids, targets - np.outer(length, [0, 0, 1]), joints, (10.0, 10.0, 1.0)
+    )
     reach = hips[:, 2] - data.geom_xpos[foot_ids, 2]
     depth = STAND_FRACTION * float(reach.min())
     qpos = _solve(model, data, seed, foot_ids, targets - [0, 0, depth], joints)
@@ -126,8 +141,12 @@ def nominal_qpos(
     data.qpos[:] = qpos
     mujoco.mj_kinematics(model, data)
     off = np.linalg.norm(data.geom_xpos[foot_ids, :2] - targets[:, :2], axis=1).max()
-    logger.info("nominal pose: feet %.3f m below the hips (reach %.3f m), at most %.3f m off under them",
-                depth, reach.min(), off)
+    logger.info(
+        "nominal pose: feet %.3f m below the hips (reach %.3f m), at most %.3f m off under them",
+        depth,
+        reach.min(),
+        off,
+    )
     return qpos, depth
 
 
@@ -148,7 +167,9 @@ def lowest_z(model: mujoco.MjModel, data: mujoco.MjData, g: int) -> float:
         return pos[2] - float(np.linalg.norm(up * size))
     if kind == mujoco.mjtGeom.mjGEOM_MESH:
         mesh = model.geom_dataid[g]
-        verts = model.mesh_vert[model.mesh_vertadr[mesh] : model.mesh_vertadr[mesh] + model.mesh_vertnum[mesh]]
+        verts = model.mesh_vert[
+            model.mesh_vertadr[mesh] : model.mesh_vertadr[mesh] + model.mesh_vertnum[mesh]
+        ]
         return pos[2] + float((verts @ rot.T)[:, 2].min())
     return pos[2]
 
@@ -159,11 +180,17 @@ def base_height(model: mujoco.MjModel, qpos: np.ndarray, foot_ids: list[int]) ->
     data.qpos[:] = qpos
     mujoco.mj_kinematics(model, data)
     feet = min(lowest_z(model, data, g) for g in foot_ids)
-    others = [(lowest_z(model, data, g), model.geom(g).name or f"geom {g}") for g in range(model.ngeom)
-              if g not in foot_ids and model.geom_conaffinity[g]]
+    others = [
+        (lowest_z(model, data, g), model.geom(g).name or f"geom {g}")
+        for g in range(model.ngeom)
+        if g not in foot_ids and model.geom_conaffinity[g]
+    ]
     if others and min(others)[0] < feet - 1e-3:
-        logger.warning("nominal pose: %s reaches %.3f m below the feet; the robot stands on it",
-                       min(others)[1], feet - min(others)[0])
+        logger.warning(
+            "nominal pose: %s reaches %.3f m below the feet; the robot stands on it",
+            min(others)[1],
+            feet - min(others)[0],
+        )
     return float(np.ceil(-feet * 1e4) / 1e4)
 
 
@@ -184,8 +211,9 @@ def stance_torques(model: mujoco.MjModel, data: mujoco.MjData, foot_ids: list[in
     jz = np.array(rows)  # (F, nv): foot heights' Jacobian
     forces = np.linalg.lstsq(jz[:, base].T, data.qfrc_bias[base], rcond=None)[0]
     if forces.min() < 0:
-        logger.warning("nominal pose: the centre of mass is outside the feet (foot forces %s N)",
-                       np.round(forces, 1))
+        logger.warning(
+            "nominal pose: the centre of mass is outside the feet (foot forces %s N)", np.round(forces, 1)
+        )
     return data.qfrc_bias - jz.T @ forces
 
 
@@ -212,8 +240,12 @@ def _summary(items: dict[str, str]) -> str:
 
 
 def actuator_entries(
-    model: mujoco.MjModel, qpos: np.ndarray, foot_ids: list[int], velocity: dict[str, float],
-    hints: dict, depth: float,
+    model: mujoco.MjModel,
+    qpos: np.ndarray,
+    foot_ids: list[int],
+    velocity: dict[str, float],
+    hints: dict,
+    depth: float,
 ) -> tuple[list[dict], list[str]]:
     """robot.yaml `actuators`, one entry per group of joints with equal values; and notes.
 
@@ -246,28 +278,41 @@ def actuator_entries(
             kp = max(limit / GAIN_ANGLE_RAD, abs(stance[dof]) / STANCE_SAG_RAD)
             cap = STABLE_KP * mass_matrix[dof, dof] / model.opt.timestep**2
             if kp > cap:
-                capped[name] = f"{kp:.3g} -> {cap:.3g}" + (" (effort limit a placeholder?)" if kp > 10 * cap else "")
+                capped[name] = f"{kp:.3g} -> {cap:.3g}" + (
+                    " (effort limit a placeholder?)" if kp > 10 * cap else ""
+                )
                 kp = cap
             kp = float(f"{kp:.3g}")
             kd = float(f"{kp / KD_RATIO:.3g}")
-        entry = (kp, kd, limit, velocity.get(name, 0.0), float(model.dof_armature[dof]),
-                 float(model.dof_damping[dof]), float(model.dof_frictionloss[dof]))
-        groups.setdefault(entry, []).append(name)
+        values = (
+            kp,
+            kd,
+            limit,
+            velocity.get(name, 0.0),
+            float(model.dof_armature[dof]),
+            float(model.dof_damping[dof]),
+            float(model.dof_frictionloss[dof]),
+        )
+        groups.setdefault(values, []).append(name)
     notes = []
     if defaulted:
-        notes.append(f"no effort limit for {', '.join(defaulted)}; torque_limit_nm set to {default_limit:g} "
-                     "(robot weight x half the stance depth): set the real value in robot.yaml")
+        notes.append(
+            f"no effort limit for {', '.join(defaulted)}; torque_limit_nm set to {default_limit:g} "
+            "(robot weight x half the stance depth): set the real value in robot.yaml"
+        )
     if weak:
         notes.append(f"the nominal stance needs more than the torque limit at {_summary(weak)}")
     if capped:
-        notes.append(f"kp capped at {STABLE_KP}·M_ii/dt² (explicit position term stable) at {_summary(capped)}")
+        notes.append(
+            f"kp capped at {STABLE_KP}·M_ii/dt² (explicit position term stable) at {_summary(capped)}"
+        )
     for note in notes:
         logger.warning(note)
     all_names = [model.joint(j).name for j in _actuated(model)]
     keys = ("kp", "kd", "torque_limit_nm", "velocity_limit_rad_s", "armature", "damping", "frictionloss")
     entries = []
-    for values, names in groups.items():
-        entry = {"joints": _group_pattern(names, all_names), "kind": "pd"}
-        entry.update({k: v for k, v in zip(keys, values, strict=True) if v or k in ("kp", "kd")})
+    for group, names in groups.items():
+        entry: dict = {"joints": _group_pattern(names, all_names), "kind": "pd"}
+        entry.update({k: v for k, v in zip(keys, group, strict=True) if v or k in ("kp", "kd")})
         entries.append(entry)
     return entries, notes

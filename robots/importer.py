@@ -13,25 +13,30 @@ What is written, under dest_root (default `robots.registry.user_dir()`):
   <name>/meshes/        the mesh, texture and height-field files it uses, copied
   <name>/robot.yaml     `robots.meta` format; the changes made on import are listed on top
   configs/robot/<name>.yaml   `name: <name>`, for the Hydra apps' search path
+  configs/controller/<name>.yaml   its baseline controller (stand: hold the nominal pose)
 
 What is decided, and how:
   * Feet: collision geoms of links (or geoms) whose name fully matches foot_pattern, with
     a joint between them and the base; `feet=[...]` (geom or link names) overrides.
     Unnamed foot geoms are named after their link (`FL_foot`, `<link>_foot`). Feet found
-    means legged, and a legged robot gets a free joint ("root") unless floating=False.
-  * Nominal pose: an MJCF keyframe if there is one; else each joint at 0 (or mid-range if
-    0 is outside it), then, for legged robots, damped least squares puts every foot under
-    its hip at 75 % of the leg's reach, keeping 5 % of each range clear of the limits.
-    base_height_m is what puts the lowest foot on the ground in that pose.
+    means legged, and a legged robot gets a free joint ("root"); with no feet, pass
+    floating=False (a fixed-base robot, e.g. an arm) or name the feet.
+  * Nominal pose (`robots.import_pose`): an MJCF keyframe if there is one; else each
+    joint at 0 (mid-range if 0 is outside it), then, for legged robots, damped least
+    squares puts every foot under its hip pitch joint at 75 % of the leg's reach, 5 % of
+    each range clear of the limits. base_height_m puts the lowest foot on the ground.
   * Actuators: a `pd` entry per group of equal joints; torque_limit_nm from the joint's
     actuatorfrcrange (URDF <limit effort>), velocity_limit_rad_s from <limit velocity>;
-    kp = torque limit / 0.3 rad, capped at 0.25·M_ii/dt² (M_ii: the joint's own inertia
-    in the nominal pose, armature included) because MuJoCo integrates the position gain
-    explicitly; kd = kp / 20. An MJCF's own position actuators give kp and kd instead.
-    Armature, damping and friction loss are the model's, copied so robot.yaml keeps them.
+    kp = torque limit / 0.3 rad, raised where the stance torque would sag the joint more
+    than 0.05 rad, capped at 0.25·M_ii/dt² (M_ii: the joint's inertia in the nominal
+    pose, armature included) as MuJoCo integrates the position gain explicitly; kd =
+    kp / 20. An MJCF's own position actuators give kp and kd instead. Armature, damping
+    and friction loss are the model's, copied so robot.yaml keeps them.
   * Repairs (`robots.import_fixes`): package:// and relative mesh paths, .dae meshes
-    dropped, invalid or missing inertias, mesh feet made spheres, self-collision off.
-    The integrator becomes implicitfast (PD damping implicit, stable at 2 ms).
+    dropped, invalid or missing inertias, round mesh feet made spheres, self-collision
+    off; the integrator becomes implicitfast (PD damping implicit, stable at 2 ms).
+    URDF visuals are not imported (MuJoCo's URDF parser discards them): model.xml shows
+    the collision shapes.
 
 Failure modes: every user mistake (missing or non-XML file, unknown format, missing mesh,
 no feet found, target folder exists) is a `UserError` with a one-line fix. Nothing is
@@ -99,7 +104,9 @@ def import_robot(
     if target.exists() and not overwrite:
         raise UserError(f"{target} already exists; pass overwrite=True (--overwrite) or choose another name")
     if target.exists() and any(target.iterdir()) and not (target / "robot.yaml").is_file():
-        raise UserError(f"{target} exists and is not a robot folder (no robot.yaml); remove it or choose another name")
+        raise UserError(
+            f"{target} exists and is not a robot folder (no robot.yaml); remove it or choose another name"
+        )
 
     spec = _parse(source)
     notes = fixes.resolve_assets(spec, source)
@@ -109,18 +116,22 @@ def import_robot(
     base = _base_body(spec, source)
     foot_geoms, more = fixes.find_feet(spec, base, foot_pattern, feet)
     notes += more
-    floating = bool(foot_geoms) if floating is None else floating
-    if floating and not foot_geoms:
+    if floating is not False and not foot_geoms:
         raise UserError(
             f"{source.name}: no foot links or geoms match {foot_pattern!r}; pass feet=[...] "
             "(--feet) with the foot geom or link names, or floating=False (--fixed-base)"
         )
+    floating = bool(foot_geoms) if floating is None else floating
     notes += _set_base_joint(spec, base, floating)
+    base.fuse = 0  # a fixed base would otherwise be fused into the world and lose its name
     notes += fixes.fit_foot_spheres(spec, foot_geoms)
     notes += fixes.filter_collisions(spec)
     for joint in spec.joints:  # graph.py gives ctrlrange only to joints limited == TRUE
-        if joint.type in (_HINGE, _SLIDE) and joint.range[0] < joint.range[1] \
-                and joint.limited != mujoco.mjtLimited.mjLIMITED_FALSE:
+        if (
+            joint.type in (_HINGE, _SLIDE)
+            and joint.range[0] < joint.range[1]
+            and joint.limited != mujoco.mjtLimited.mjLIMITED_FALSE
+        ):
             joint.limited = mujoco.mjtLimited.mjLIMITED_TRUE
     if spec.option.integrator == mujoco.mjtIntegrator.mjINT_EULER:
         spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
@@ -134,8 +145,11 @@ def import_robot(
     base_height = pose.base_height(model, qpos, foot_ids) if floating else float(model.body_pos[1][2])
     actuators, gain_notes = pose.actuator_entries(model, qpos, foot_ids, velocity, hints, depth)
     notes += gain_notes
-    angles = {re.escape(model.joint(j).name): round(float(qpos[model.jnt_qposadr[j]]), 4) + 0.0
-              for j in range(model.njnt) if int(model.jnt_type[j]) in (_HINGE, _SLIDE)}
+    angles = {
+        re.escape(model.joint(j).name): round(float(qpos[model.jnt_qposadr[j]]), 4) + 0.0
+        for j in range(model.njnt)
+        if int(model.jnt_type[j]) in (_HINGE, _SLIDE)
+    }
     meta = {
         "name": name,
         "model": "model.xml",
@@ -164,7 +178,13 @@ def import_robot(
     config = dest_root / "configs" / "robot" / f"{name}.yaml"
     config.parent.mkdir(parents=True, exist_ok=True)
     config.write_text(f"# imported from {source.resolve()}\nname: {name}\n")
-    logger.info("imported %s as %s into %s (%d changes noted in robot.yaml)", source, name, target, len(notes))
+    # the robot's baseline controller (controller: ${robot} in the apps' defaults)
+    controller = dest_root / "configs" / "controller" / f"{name}.yaml"
+    controller.parent.mkdir(parents=True, exist_ok=True)
+    controller.write_text(f"# baseline of {name}: hold the nominal pose\ndefaults:\n  - stand\n")
+    logger.info(
+        "imported %s as %s into %s (%d changes noted in robot.yaml)", source, name, target, len(notes)
+    )
     return target
 
 
@@ -180,12 +200,18 @@ def _read_source(source: Path) -> tuple[str, dict[str, float]]:
     except ET.ParseError as err:
         raise UserError(f"{source.name}: not well-formed XML ({err}); fix or re-export the file") from None
     if root.tag not in ("robot", "mujoco"):
-        raise UserError(f"{source.name}: root element <{root.tag}> is neither <robot> (URDF) nor <mujoco> (MJCF)")
+        raise UserError(
+            f"{source.name}: root element <{root.tag}> is neither <robot> (URDF) nor <mujoco> (MJCF)"
+        )
     velocity = {}
     for joint in root.iter("joint") if root.tag == "robot" else ():
         limit = joint.find("limit")
-        if limit is not None and float(limit.get("velocity", 0) or 0) > 0:
-            velocity[joint.get("name", "")] = float(limit.get("velocity"))
+        try:
+            value = float(limit.get("velocity", 0)) if limit is not None else 0.0
+        except ValueError:
+            value = 0.0
+        if value > 0:
+            velocity[joint.get("name", "")] = value
     return ("urdf" if root.tag == "robot" else "mjcf"), velocity
 
 
@@ -200,8 +226,9 @@ def _compile(spec: mujoco.MjSpec, source: Path) -> mujoco.MjModel:
     try:
         return spec.compile()
     except ValueError as err:
-        raise UserError(f"{source.name}: MuJoCo cannot compile the imported model: "
-                        f"{' '.join(str(err).split())}") from None
+        raise UserError(
+            f"{source.name}: MuJoCo cannot compile the imported model: {' '.join(str(err).split())}"
+        ) from None
 
 
 def _authored_hints(spec: mujoco.MjSpec, source: Path) -> dict:
@@ -224,8 +251,12 @@ def _authored_hints(spec: mujoco.MjSpec, source: Path) -> dict:
         gain, bias, gear = model.actuator_gainprm[a], model.actuator_biasprm[a], model.actuator_gear[a, 0]
         if model.actuator_forcelimited[a]:
             hints["limit"][joint] = float(abs(gear) * np.abs(model.actuator_forcerange[a]).max())
-        if model.actuator_biastype[a] == mujoco.mjtBias.mjBIAS_AFFINE and gain[0] > 0 \
-                and math.isclose(bias[1], -gain[0]) and gear == 1:
+        if (
+            model.actuator_biastype[a] == mujoco.mjtBias.mjBIAS_AFFINE
+            and gain[0] > 0
+            and math.isclose(bias[1], -gain[0])
+            and gear == 1
+        ):
             hints["gains"][joint] = (float(gain[0]), float(-bias[2]))
     return hints
 
@@ -241,7 +272,9 @@ def _strip_scene(spec: mujoco.MjSpec) -> list[str]:
     for item in [*spec.actuators, *spec.keys]:
         spec.delete(item)
     world_geoms = list(spec.worldbody.geoms)
-    removed += [f"world geom(s) {', '.join(g.name or '(unnamed)' for g in world_geoms)}"] if world_geoms else []
+    removed += (
+        [f"world geom(s) {', '.join(g.name or '(unnamed)' for g in world_geoms)}"] if world_geoms else []
+    )
     for geom in world_geoms:
         spec.delete(geom)
     if removed:
@@ -255,8 +288,10 @@ def _base_body(spec: mujoco.MjSpec, source: Path) -> mujoco.MjsBody:
     roots = spec.worldbody.bodies
     if len(roots) != 1:
         names = ", ".join(b.name for b in roots) or "none"
-        raise UserError(f"{source.name}: expected one robot body under the world, found {names}; "
-                        "import one robot at a time")
+        raise UserError(
+            f"{source.name}: expected one robot body under the world, found {names}; "
+            "import one robot at a time"
+        )
     return roots[0]
 
 
@@ -301,8 +336,11 @@ def _write_yaml(path: Path, meta: dict, source: Path, notes: list[str]) -> None:
     if notes:
         lines.append("# Changes made on import:")
         lines += [f"#  - {n}" for n in notes]
-    lines.append(f"# Gains: kp = torque limit / {pose.GAIN_ANGLE_RAD} rad, at most {pose.STABLE_KP}·M_ii/dt² "
-                 f"(M_ii: joint inertia in the nominal pose); kd = kp / {pose.KD_RATIO:g}.")
+    lines.append(
+        f"# Gains: kp = max(torque limit / {pose.GAIN_ANGLE_RAD} rad, stance torque / "
+        f"{pose.STANCE_SAG_RAD} rad), at most {pose.STABLE_KP}·M_ii/dt² (M_ii: joint inertia in the "
+        f"nominal pose); kd = kp / {pose.KD_RATIO:g}; an MJCF's own position gains are kept."
+    )
     body = yaml.safe_dump(meta, sort_keys=False, default_flow_style=None, width=100)
     path.write_text("\n".join(lines) + "\n" + body)
 
