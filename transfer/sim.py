@@ -74,7 +74,7 @@ class Sim:
         first = boards[0] if boards else terrain
         self.terrains = boards if boards is not None else [terrain] * self.num_envs
         self.model = compile_world(graph, first) if models is None else models[0]
-        nthread = os.cpu_count() or 1 if nthread is None else nthread
+        nthread = (os.cpu_count() or 1) if nthread is None else nthread
         self.batch = Batch(self.model, self.num_envs, nthread)
         self._models: list[mujoco.MjModel] | None = None
         if models is not None:

@@ -13,7 +13,7 @@ set:
   actuator/.*/kp: '*0.85'
   actuator/.*/delay: 0.01
   body/trunk/mass: '*1.15'
-  terrain/friction: 0.7
+  geom/.*/friction: 0.7       # every geom: MuJoCo's contact friction is the max of the pair
 members:
   rocks_6.4: {terrain: {kind: rocks, height_cm: 6.4, seed: 1000}}
   rocks_8.0: {terrain: {kind: rocks, height_cm: 8.0, seed: 1001}}

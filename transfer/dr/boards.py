@@ -60,14 +60,16 @@ class TerrainTerm:
     def sample_boards(self, num_envs: int, rng: np.random.Generator) -> list[TerrainSpec]:
         """One TerrainSpec per environment."""
         kinds = rng.integers(len(self.classes), size=num_envs)
-        heights = rng.uniform(*self.heights_cm, num_envs)
+        lo, hi = float(self.heights_cm[0]), float(self.heights_cm[1])
+        heights = rng.uniform(lo, hi, num_envs)
         seeds = rng.integers(int(self.seeds[0]), int(self.seeds[1]) + 1, num_envs)
         step = self.height_step_cm
         if step > 0:
-            heights = np.clip(np.round(heights / step) * step, *self.heights_cm)
+            heights = np.clip(np.round(heights / step) * step, lo, hi)
+        size = (float(self.size_m[0]), float(self.size_m[1]))
         out = []
         for k, h, s in zip(kinds, heights, seeds):
             kind = self.classes[k]
             h = 0.0 if kind == "flat" else max(float(h), 1e-3)
-            out.append(TerrainSpec(kind, round(h, 6), int(s), tuple(self.size_m)))
+            out.append(TerrainSpec(kind, round(h, 6), int(s), size))
         return out

@@ -24,6 +24,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from robots.errors import UserError, did_you_mean
 
@@ -34,7 +35,7 @@ TRUNC_SIGMAS = 2.0
 _erf = np.frompyfunc(math.erf, 1, 1)
 
 
-def check(distribution: str, low: np.ndarray, high: np.ndarray, where: str) -> None:
+def check(distribution: str, low: ArrayLike, high: ArrayLike, where: str) -> None:
     """UserError (one line, naming `where`) for an unknown distribution or bad bounds."""
     if distribution not in DISTRIBUTIONS:
         raise UserError(
@@ -112,7 +113,7 @@ def binned_tv(cdf_at_edges: np.ndarray, samples: np.ndarray, edges: np.ndarray) 
 
 def _phi(z) -> np.ndarray:
     """Standard normal CDF."""
-    return 0.5 * (1.0 + _erf(np.asarray(z, float) / math.sqrt(2.0)).astype(float))
+    return 0.5 * (1.0 + np.asarray(_erf(np.asarray(z, float) / math.sqrt(2.0)), dtype=float))
 
 
 def _fmt(a: np.ndarray) -> str:

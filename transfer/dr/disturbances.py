@@ -112,11 +112,15 @@ class Push:
             raise UserError(f"Push: impulse_n_s={self.impulse_n_s:g} must be >= 0 (the direction is random)")
 
     def body_name(self, sim: Sim) -> str:
-        return self.body or sim.graph.meta.base_body
+        return self.body or str(sim.graph.meta.base_body)
+
+    def _interval(self, rng: np.random.Generator, count: int) -> np.ndarray:
+        """count times to the next push [s]."""
+        return rng.uniform(float(self.interval_s[0]), float(self.interval_s[1]), count)
 
     def __call__(self, sim: Sim, ids: np.ndarray, rng: np.random.Generator) -> None:
         st = self._arrays(sim, rng)
-        st["next"][ids] = sim.time[ids] + rng.uniform(*self.interval_s, len(ids))
+        st["next"][ids] = sim.time[ids] + self._interval(rng, len(ids))
         pushed = ids[st["active"][ids]]
         st["xfrc"][pushed, st["body_id"], :2] = 0.0
         st["active"][ids] = False
@@ -135,7 +139,7 @@ class Push:
         force = self.impulse_n_s / sim.dt
         xfrc[due, b, 0] = force * np.cos(yaw)
         xfrc[due, b, 1] = force * np.sin(yaw)
-        st["next"][due] = sim.time[due] + rng.uniform(*self.interval_s, k)
+        st["next"][due] = sim.time[due] + self._interval(rng, k)
 
     def check(self, model: mujoco.MjModel) -> None:
         """UserError if the body is not in the model."""
@@ -150,7 +154,7 @@ class Push:
             st["sim"] = sim
             st["xfrc"] = sim.batch.bind("xfrc_applied")
             st["body_id"] = sim.model.body(self.body_name(sim)).id
-            st["next"] = np.asarray(sim.time) + rng.uniform(*self.interval_s, sim.num_envs)
+            st["next"] = np.asarray(sim.time) + self._interval(rng, sim.num_envs)
             st["active"] = np.zeros(sim.num_envs, bool)
         return st
 

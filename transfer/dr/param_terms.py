@@ -153,6 +153,12 @@ class ParamTerm:
     def check(self, model: mujoco.MjModel) -> None:
         """UserError if the Param names nothing in model or the values would be invalid."""
         param = resolve(self.param, model)
+        for bound in self.bounds():
+            if bound.size not in (1, param.width):
+                raise UserError(
+                    f"{self.where}: bounds of {bound.size} values for a Param of width {param.width}; "
+                    f"give one number or {param.width}"
+                )
         nominal = param.nominal(model)
         lo, hi = self.support(nominal)
         check_nonnegative(param, lo, self.where)

@@ -1,0 +1,2 @@
+# No domain randomization: every environment simulates the nominal robot.
+{}

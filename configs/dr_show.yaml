@@ -1,0 +1,18 @@
+# s2r dr show: a DR config's terms on a robot, with absolute bounds (transfer/apps/dr_show.py)
+defaults:
+  - robot: littledog
+  - dr: wide
+  - _self_
+
+samples: 2000      # draws per Param for dr_samples.png
+seed: 0
+plot: true
+
+hydra:
+  run:
+    dir: outputs/dr_show/${now:%Y-%m-%d_%H-%M-%S}
+  sweep:
+    dir: multirun/dr_show/${now:%Y-%m-%d_%H-%M-%S}
+    subdir: ${hydra.job.num}_${hydra.job.override_dirname}
+  job:
+    chdir: false
