@@ -29,6 +29,7 @@ APPS: dict[tuple[str, ...], str] = {
     ("bench", "sim"): "transfer.apps.bench_sim",
     ("demo",): "transfer.apps.demo",
     ("eval",): "transfer.apps.eval",
+    ("target", "show"): "transfer.apps.target_show",
     ("experiment", "hopper_dr"): "transfer.apps.hopper_dr",
     ("dr", "show"): "transfer.apps.dr_show",
 }
@@ -48,6 +49,7 @@ commands:
   demo                         the main job (make demo)
   eval                         a controller on every member of a held-out target
   report DIR                   one per-body report over every run under DIR
+  target show NAME dr=...      a held-out target's values and its coverage by a DR
 """
 
 
@@ -72,9 +74,15 @@ def main(argv: list[str] | None = None) -> None:
     sys.exit(2)
 
 
+# apps whose first positional argument names a config: s2r target show NAME
+POSITIONAL = {("target", "show"): "target"}
+
+
 def _run_app(words: tuple[str, ...], module: str, args: list[str]) -> None:
     import importlib
 
+    if words in POSITIONAL and args and "=" not in args[0] and not args[0].startswith("-"):
+        args = [f"{POSITIONAL[words]}={args[0]}", *args[1:]]
     _guard(lambda: _check_choices(args))
     app = importlib.import_module(module)
     sys.argv = [f"s2r {' '.join(words)}", *args]
