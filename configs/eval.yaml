@@ -6,7 +6,10 @@ defaults:
   - _self_
 
 episodes: 20
-method: null        # name in the tables; default: the controller's name (trot, hop)
+baseline: true      # evaluate the robot's baseline controller
+method: null        # its name in the tables; default: the controller's name (trot, hop)
+run: null           # a training run directory: its policy is evaluated too (method dr or none)
+runs: null          # or several: {name: run_dir, ...}
 seed: 0
 nthread: null
 

@@ -30,6 +30,8 @@ APPS: dict[tuple[str, ...], str] = {
     ("demo",): "transfer.apps.demo",
     ("eval",): "transfer.apps.eval",
     ("target", "show"): "transfer.apps.target_show",
+    ("train",): "policies.train_app",
+    ("export",): "policies.export",
     ("experiment", "hopper_dr"): "transfer.apps.hopper_dr",
     ("dr", "show"): "transfer.apps.dr_show",
 }

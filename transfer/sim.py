@@ -24,6 +24,7 @@ that diverged during the last step, so callers can end those episodes.
 
 from __future__ import annotations
 
+import functools
 import logging
 import os
 from collections.abc import Callable, Sequence
@@ -181,17 +182,23 @@ class Sim:
 
     def ground_height(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
         """Ground height [m] under world points (..., n) of each environment."""
-        from transfer.terrain import generate, height_at
+        from transfer.terrain import height_at
 
         out = np.zeros(np.broadcast_shapes(np.shape(x), np.shape(y)))
-        cache: dict = {}
-        for env, board in enumerate(self.terrains):
-            if board is None or board.kind == "flat":
-                continue
-            if board not in cache:
-                cache[board] = generate(board)
-            out[..., env] = height_at(cache[board], board, x[..., env], y[..., env])
+        for board, (envs, heights) in self._board_groups.items():
+            out[..., envs] = height_at(heights, board, x[..., envs], y[..., envs])
         return out
+
+    @functools.cached_property
+    def _board_groups(self) -> dict:
+        """board -> (env ids on it, its heightmap), for non-flat boards."""
+        from transfer.terrain import generate
+
+        groups: dict = {}
+        for env, board in enumerate(self.terrains):
+            if board is not None and board.kind != "flat":
+                groups.setdefault(board, []).append(env)
+        return {b: (np.array(ids), generate(b)) for b, ids in groups.items()}
 
     def nominal_base_pos(self, body: str) -> np.ndarray:
         """World position of body in the nominal keyframe, (3,)."""

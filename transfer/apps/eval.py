@@ -1,22 +1,28 @@
-"""`s2r eval`: a controller (or, later, a trained policy) on every member of a target.
+"""`s2r eval`: baselines and trained policies on every member of a held-out target.
 
     s2r eval robot=littledog controller=trot target=littledog_b episodes=20
-    s2r eval -m hydra/launcher=local robot=hopper,littledog target=auto
+    s2r eval target=littledog_b run=outputs/train/A              # the policy and the trot
+    s2r eval 'runs={dr:outputs/train/A,none:outputs/train/B}' baseline=false
+    s2r eval -m hydra/launcher=local robot=hopper,littledog
 
-Prints the per-board table (success with 95% Wilson intervals, speed, falls), writes
-`report.md`, `episodes.csv`/`episodes.json`, `summary.json`, PNG plots and
-`results.json` (`rows`: one per body × target member × method; `pairwise`: tests
-between methods) into the run directory.
+Every method runs on the same members and the same seeded episodes, so the per-body
+table compares them directly. Method names: the baseline's (`trot`, `hop`, `stand`), and
+for a policy the key in `runs`, or for `run=DIR` the name of the DR it was trained with
+(`dr` unless it was `none`). Prints the per-board table (success with 95% Wilson
+intervals, speed), writes `report.md`, `episodes.csv`/`episodes.json`, `summary.json`,
+PNG plots and `results.json` (`rows`: one per body × target member × method;
+`pairwise`: tests between methods) into the run directory.
 """
 
 from __future__ import annotations
 
+import json
 import logging
 from pathlib import Path
 
 import hydra
 import numpy as np
-from omegaconf import DictConfig
+from omegaconf import DictConfig, OmegaConf
 
 from robots.graph import load_robot
 from transfer.apps.common import hydra_app
@@ -27,17 +33,40 @@ from transfer.targets import Target
 log = logging.getLogger(__name__)
 
 
+def policy_methods(cfg: DictConfig) -> dict[str, Path]:
+    runs = {str(k): Path(v) for k, v in (OmegaConf.to_container(cfg.runs) or {}).items()} if cfg.runs else {}
+    if cfg.run:
+        info = json.loads((Path(cfg.run) / "policy.json").read_text()) if (Path(cfg.run) / "policy.json").is_file() else {}
+        dr = info.get("dr", "dr")
+        runs["none" if dr == "none" else "dr"] = Path(cfg.run)
+    return runs
+
+
+def policy_factory(run_dir: Path, target: Target):
+    from policies.controller import PolicyController, load_actor
+    from transfer.tasks.walk import WalkTask
+
+    actor, info = load_actor(run_dir)
+    task = hydra.utils.instantiate(info["task"]) if "_target_" in info["task"] else WalkTask()
+    command = (target.command_speed_cm_s / 100.0, 0.0)
+    return lambda graph, model: PolicyController(graph, model, actor, task, command)
+
+
 @hydra_app("eval")
 def main(cfg: DictConfig, out: Path) -> dict:
     graph = load_robot(cfg.robot.name)
     target = Target.from_config(cfg.target)
-    method = cfg.method or cfg.controller._target_.rsplit(".", 1)[-1].removesuffix("Controller").lower()
-
-    def make_controller(variant, model):
-        return hydra.utils.instantiate(cfg.controller, graph=variant, model=model)
-
-    log.info("evaluating %s on %s (%d members x %d episodes)", method, target.name, len(target.members), cfg.episodes)
-    rows = evaluate(graph, target, make_controller, method, int(cfg.episodes), int(cfg.seed), cfg.nthread)
+    methods = {}
+    if cfg.baseline:
+        name = cfg.method or cfg.controller._target_.rsplit(".", 1)[-1].removesuffix("Controller").lower()
+        methods[name] = lambda g, m: hydra.utils.instantiate(cfg.controller, graph=g, model=m)
+    for name, run_dir in policy_methods(cfg).items():
+        methods[name] = policy_factory(run_dir, target)
+    rows = []
+    for name, factory in methods.items():
+        log.info("evaluating %s on %s (%d members x %d episodes)", name, target.name, len(target.members), cfg.episodes)
+        rows += evaluate(graph, target, factory, name, int(cfg.episodes), int(cfg.seed), cfg.nthread)
     report = write_report(rows, out, f"{graph.name} on {target.name}", np.random.default_rng(int(cfg.seed)))
     print(format_table(report["rows"]))
-    return {"robot": graph.name, "target": target.name, "method": method, "episodes": int(cfg.episodes), **report}
+    return {"robot": graph.name, "target": target.name, "methods": list(methods), "episodes": int(cfg.episodes),
+            **report}

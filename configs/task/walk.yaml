@@ -1,0 +1,25 @@
+# Velocity tracking for floating-base legged robots (transfer/tasks/walk.py: every reward,
+# observation and termination is documented there)
+_target_: transfer.tasks.walk.WalkTask
+_convert_: all
+command_vx_m_s: [0.0, 0.15]     # forward speed commands [m/s]
+command_yaw_rad_s: [-0.3, 0.3]  # yaw-rate commands [rad/s]
+resample_s: 5.0
+episode_s: 10.0
+action_scale: 0.3               # [rad] per unit action
+action_clip: 3.0
+tracking_sigma_m_s: 0.04
+yaw_sigma_rad_s: 0.25
+air_time_target_s: 0.1
+rewards:
+  _target_: transfer.tasks.walk.WalkRewards
+  tracking_lin_vel: 1.0
+  tracking_yaw: 0.5
+  lin_vel_z: -2.0
+  ang_vel_xy: -0.05
+  orientation: -2.0
+  base_height: -20.0
+  torques: -0.002
+  action_rate: -0.005
+  feet_air_time: 1.0
+  termination: -5.0

@@ -1,0 +1,33 @@
+# s2r train: PPO with rsl_rl on the batched simulator (policies/train_app.py)
+defaults:
+  - robot: littledog
+  - task: walk
+  - dr: littledog
+  - terrain: flat
+  - policy: ppo
+  - _self_
+
+num_envs: 512
+max_iterations: 1500
+time_budget_s: 900         # stop after this much wall time [s]
+eval_every: 25             # iterations between nominal evaluations (and progress lines)
+eval_episodes: 20
+eval_duration_s: 20.0
+walk_command: [0.10, 0.0]  # (vx [m/s], yaw rate [rad/s]) of the nominal evaluation
+walk_success_rate: 0.9     # time_to_walk_s: first time nominal success reaches this
+history_len: 0             # >0 adds the `history` observation group (adaptation)
+resume: false              # continue from the latest checkpoint in run_dir
+seed: 0
+nthread: null
+torch_threads: 2
+dr_name: ${hydra:runtime.choices.dr}
+run_dir: outputs/train/${now:%Y-%m-%d_%H-%M-%S}
+
+hydra:
+  run:
+    dir: ${run_dir}
+  sweep:
+    dir: multirun/train/${now:%Y-%m-%d_%H-%M-%S}
+    subdir: ${hydra.job.num}_${hydra.job.override_dirname}
+  job:
+    chdir: false

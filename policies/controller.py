@@ -1,0 +1,84 @@
+"""A trained rsl_rl actor as a controller: proprioception in, PD set-points out.
+
+    actor, info = load_actor(run_dir)                 # the latest checkpoint of a run
+    ctrl_fn = PolicyController(graph, model, actor, task, command=(0.10, 0.0))
+    sim.step(ctrl_fn(sim.time, sim.qpos, sim.qvel))   # same call as the baseline controllers
+
+The observation is built by the task's own function (`transfer.tasks.walk`), from qpos and
+qvel only, so a trained policy, the trot baseline and any other controller run through
+the same evaluation (`transfer.evaluate`). The controller keeps the last action per
+environment; `reset()` clears it.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import mujoco
+import numpy as np
+import torch
+from tensordict import TensorDict
+
+from robots.errors import UserError
+from robots.graph import BodyGraph
+from transfer.tasks.walk import WalkLayout, WalkTask, proprio
+
+
+@dataclass
+class PolicyController:
+    """Deterministic actor output -> set-points, vectorized over environments."""
+
+    graph: BodyGraph
+    model: mujoco.MjModel
+    actor: torch.nn.Module
+    task: WalkTask
+    command: tuple[float, float] = (0.10, 0.0)  # (vx [m/s], yaw rate [rad/s])
+    _last: np.ndarray | None = field(default=None, init=False)
+
+    def __post_init__(self) -> None:
+        self.layout = WalkLayout.from_model(self.graph, self.model)
+        self.actor.eval()
+
+    def reset(self) -> None:
+        self._last = None
+
+    def __call__(self, time_s: np.ndarray, qpos: np.ndarray, qvel: np.ndarray) -> np.ndarray:
+        n = len(qpos)
+        if self._last is None or len(self._last) != n or np.all(np.asarray(time_s) <= self.model.opt.timestep * 2):
+            self._last = np.zeros((n, self.model.nu))
+        cmd = np.broadcast_to(np.asarray(self.command, float), (n, 2))
+        obs = self.task.observe(proprio(self.layout, qpos, qvel), self._last, cmd)
+        with torch.inference_mode():
+            action = self.actor(TensorDict({"policy": torch.as_tensor(obs, dtype=torch.float32)}, batch_size=[n]))
+        a = np.clip(action.numpy().astype(np.float64), -self.task.action_clip, self.task.action_clip)
+        self._last = a
+        return self.layout.nominal_ctrl + self.task.action_scale * a
+
+
+def latest_checkpoint(run_dir: Path) -> Path:
+    """The model_<iteration>.pt with the highest iteration in run_dir."""
+    ckpts = sorted(Path(run_dir).glob("model_*.pt"), key=lambda p: int(p.stem.split("_")[1]))
+    if not ckpts:
+        raise UserError(f"{run_dir}: no checkpoint (model_*.pt); train first with `s2r train`")
+    return ckpts[-1]
+
+
+def load_actor(run_dir: Path) -> tuple[torch.nn.Module, dict]:
+    """Rebuild the actor of a training run from its policy.json and latest checkpoint."""
+    from rsl_rl.utils import resolve_class
+
+    run_dir = Path(run_dir)
+    meta_path = run_dir / "policy.json"
+    if not meta_path.is_file():
+        raise UserError(f"{run_dir}: not a training run (no policy.json); give the run directory of `s2r train`")
+    info = json.loads(meta_path.read_text())
+    cls, kwargs = resolve_class(info["actor"])
+    dims = info["obs_dims"]
+    obs = TensorDict({k: torch.zeros(1, d) for k, d in dims.items()}, batch_size=[1])
+    actor = cls(obs, info["obs_groups"], "actor", info["num_actions"], **kwargs)
+    state = torch.load(latest_checkpoint(run_dir), weights_only=True, map_location="cpu")
+    actor.load_state_dict(state["actor_state_dict"])
+    actor.eval()
+    return actor, info

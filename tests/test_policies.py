@@ -1,0 +1,101 @@
+"""The rsl_rl VecEnv, training, resume after a kill, and the ONNX export round trip."""
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+import torch
+
+from robots.graph import load_robot
+from transfer.dr import build_dr
+from transfer.env import LocomotionEnv
+from transfer.tasks.walk import WalkTask
+
+MASS_DR = {"trunk_mass": {"_target_": "transfer.dr.ParamTerm", "param": "body/trunk/mass",
+                          "low": 0.8, "high": 1.2, "mode": "scale"}}
+TINY = ["num_envs=16", "policy.num_steps_per_env=8", "eval_episodes=2", "eval_duration_s=0.5",
+        "nthread=1", "torch_threads=1", "policy.actor.hidden_dims=[16]", "policy.critic.hidden_dims=[16]"]
+
+
+@pytest.fixture(scope="module")
+def env():
+    return LocomotionEnv(load_robot("littledog"), WalkTask(episode_s=0.3), 8, dr=build_dr(MASS_DR),
+                         seed=0, nthread=1, history_len=3)
+
+
+def test_observation_groups_and_privileged_params_read_back_from_the_batch(env):
+    obs = env.get_observations()
+    nu = env.num_actions
+    assert obs["policy"].shape == (8, 8 + 3 * nu)
+    assert obs["history"].shape == (8, 3 * (8 + 3 * nu))
+    true = env.sim.read("body/trunk/mass")[:, 0, 0] / env.sim.nominal("body/trunk/mass")[0, 0] - 1.0
+    assert np.allclose(env.params_obs[:, 0], true)
+    assert np.ptp(true) > 0.01  # environments really differ
+    critic = obs["critic"].numpy()
+    assert np.allclose(critic[:, obs["policy"].shape[1] + 3], true, atol=1e-6)
+
+
+def test_time_outs_are_reported_and_envs_reset_themselves(env):
+    steps = env.max_episode_length
+    for k in range(steps):
+        _, rew, dones, extras = env.step(torch.zeros(8, env.num_actions))
+    assert dones.all() and extras["time_outs"].all()
+    assert (env.episode_length_buf == 0).all()
+    assert "/episode/fall_rate" in extras["log"]
+    assert torch.isfinite(rew).all()
+
+
+def _train(tmp_path: Path, *extra: str, wait: bool = True):
+    cmd = [sys.executable, "-m", "transfer.cli", "train", *TINY, f"run_dir={tmp_path}", *extra]
+    if wait:
+        return subprocess.run(cmd, capture_output=True, text=True, timeout=300)
+    return subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
+
+
+def test_killed_training_resumes_from_its_last_checkpoint(tmp_path):
+    proc = _train(tmp_path, "max_iterations=1000", "eval_every=1000", "policy.save_interval=1", wait=False)
+    deadline = time.time() + 120
+    while time.time() < deadline and len(list(tmp_path.glob("model_*.pt"))) < 3:
+        time.sleep(0.5)
+    os.killpg(proc.pid, signal.SIGKILL)
+    proc.wait()
+    done = sorted(int(p.stem.split("_")[1]) for p in tmp_path.glob("model_*.pt"))
+    assert len(done) >= 3, "training made no checkpoints before the kill"
+    res = _train(tmp_path, "resume=true", "max_iterations=2", "eval_every=2")
+    assert res.returncode == 0, res.stderr[-2000:]
+    assert f"resumed from model_{done[-1]}.pt at iteration {done[-1] + 1}" in res.stdout
+    results = json.loads((tmp_path / "results.json").read_text())
+    assert results["iterations"] == done[-1] + 3
+    assert (tmp_path / f"model_{done[-1] + 2}.pt").is_file()
+
+
+def test_training_writes_results_and_the_onnx_export_matches_torch(tmp_path):
+    ort = pytest.importorskip("onnxruntime")
+    res = _train(tmp_path, "max_iterations=2", "eval_every=2")
+    assert res.returncode == 0, res.stderr[-2000:]
+    results = json.loads((tmp_path / "results.json").read_text())
+    for key in ("wall_time_s", "env_steps", "success_rate", "speed_cm_s", "time_to_walk_s"):
+        assert key in results
+    assert results["env_steps"] == 2 * 16 * 8
+    from policies.controller import load_actor
+    from policies.export import export
+
+    meta = export(tmp_path, tmp_path / "export")
+    actor, _ = load_actor(tmp_path)
+    obs = torch.randn(5, meta["obs_dim"])
+    from tensordict import TensorDict
+
+    with torch.inference_mode():
+        want = actor(TensorDict({"policy": obs}, batch_size=[5])).numpy()
+    sess = ort.InferenceSession(str(tmp_path / "export" / "policy.onnx"))
+    got = sess.run(["actions"], {"obs": obs.numpy()})[0]
+    assert np.allclose(got, want, atol=1e-5)
+    jit = torch.jit.load(str(tmp_path / "export" / "policy.pt"))
+    assert np.allclose(jit(obs).detach().numpy(), want, atol=1e-6)
+    assert meta["joint_order"][0] == "FL_hip_abd" and meta["control_rate_hz"] == 100.0

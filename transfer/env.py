@@ -1,0 +1,195 @@
+"""rsl_rl's VecEnv over the batched simulator, for the walk task.
+
+    env = LocomotionEnv(graph, WalkTask(), num_envs=512, dr=build_dr(cfg.dr), seed=0)
+    obs = env.get_observations()          # TensorDict: policy, critic, (history)
+    obs, rew, dones, extras = env.step(actions)   # resets finished envs itself
+
+Observation groups (`num_envs` rows each):
+- `policy`: proprioception (`transfer.tasks.walk`), what a deployed policy sees, with
+  the DR's observation noise and bias if it has one.
+- `critic`: privileged — the noiseless policy observation, base linear velocity in the
+  base frame, the true Params of each environment read back from the batch (every Param
+  the DR randomizes, as value/nominal − 1), the ground height under each foot relative
+  to the base's ground, and the command.
+- `history` (if `history_len` > 0): the last `history_len` policy observations,
+  oldest first, flattened; for adaptation modules.
+
+rsl_rl's runner never calls reset(): finished environments are reset inside step().
+Time-outs are in `extras["time_outs"]`, episode statistics (reward terms, tracking
+error, falls) in `extras["log"]`. The hot path is numpy over all environments; the only
+Python loop is over reward terms.
+"""
+
+from __future__ import annotations
+
+import logging
+
+import numpy as np
+import torch
+from rsl_rl.env import VecEnv
+from tensordict import TensorDict
+
+from robots.graph import BodyGraph
+from transfer.sim import Sim
+from transfer.tasks.walk import WalkLayout, WalkTask, proprio
+
+log = logging.getLogger(__name__)
+
+
+class LocomotionEnv(VecEnv):
+    """num_envs walking environments of one robot under a DR (see module docstring)."""
+
+    def __init__(self, graph: BodyGraph, task: WalkTask, num_envs: int, dr=None, terrain=None,
+                 seed: int = 0, nthread: int | None = None, history_len: int = 0, device: str = "cpu"):
+        self.graph, self.task, self.dr = graph, task, dr
+        self.num_envs = int(num_envs)
+        self.device = device
+        self.cfg = {"robot": graph.name, "task": type(task).__name__}
+        self.rng = np.random.default_rng(seed + 7919)
+        hooks = dr.reset_hooks() if dr is not None else ()
+        steps = dr.step_hooks() if dr is not None else ()
+        self.sim = Sim(graph, self.num_envs, terrain=terrain, nthread=nthread, seed=seed,
+                       reset_hooks=hooks, step_hooks=steps)
+        self.has_terrain = terrain is not None
+        self.noise = dr.observation_noise() if dr is not None else None
+        self.layout = WalkLayout.from_model(graph, self.sim.model)
+        self.num_actions = self.sim.model.nu
+        self.dt = self.sim.dt
+        self.max_episode_length = int(round(task.episode_s / self.dt))
+        self.resample_steps = max(1, int(round(task.resample_s / self.dt)))
+        self._ep_len = np.zeros(self.num_envs, dtype=np.int64)
+        self.action = np.zeros((self.num_envs, self.num_actions))
+        self.last_action = np.zeros_like(self.action)
+        self.command = task.sample_commands(self.rng, self.num_envs)
+        nfeet = len(self.layout.foot_geoms)
+        self.air_time = np.zeros((self.num_envs, nfeet))
+        self.in_contact = np.ones((self.num_envs, nfeet), bool)
+        self._priv_params = dr.marginals(self.sim.model) if dr is not None else {}
+        self._priv_nominal = {k: t.param for k, t in self._priv_params.items()}
+        width = sum(self.sim.param(a).nominal(self.sim.model).size for a in self._priv_nominal.values())
+        self.params_obs = np.zeros((self.num_envs, width))
+        self.history_len = int(history_len)
+        self._geom_xpos = self.sim.batch.bind("geom_xpos")
+        self._force = self.sim.batch.bind("actuator_force")
+        self._episode_sums: dict[str, np.ndarray] = {}
+        self._reset_envs(np.arange(self.num_envs))
+        self._obs = self._observe()
+        self.history = np.repeat(self._obs["policy"][:, None], max(self.history_len, 1), axis=1)
+
+    # --- VecEnv ---------------------------------------------------------------------
+    @property
+    def episode_length_buf(self) -> torch.Tensor:
+        return torch.as_tensor(self._ep_len)
+
+    @episode_length_buf.setter
+    def episode_length_buf(self, value: torch.Tensor) -> None:
+        # the runner randomizes initial episode lengths by assigning this buffer
+        self._ep_len[:] = np.asarray(value.cpu() if isinstance(value, torch.Tensor) else value)
+
+    def get_observations(self) -> TensorDict:
+        return self._tensordict(self._obs)
+
+    def step(self, actions: torch.Tensor):
+        a = np.clip(actions.detach().cpu().numpy().astype(np.float64), -self.task.action_clip, self.task.action_clip)
+        self.last_action, self.action = self.action, a
+        self.sim.step(self.layout.nominal_ctrl + self.task.action_scale * a)
+        self._ep_len += 1
+        ground = self._base_ground()
+        p = proprio(self.layout, self.sim.qpos, self.sim.qvel, ground)
+        touchdown_air = self._update_feet(ground)
+        fell = self._fell(p) | self.sim.diverged
+        reward, terms = self.task.reward(p, self.layout, self.command, self.action, self.last_action,
+                                         self._force, touchdown_air, fell)
+        time_out = self._ep_len >= self.max_episode_length
+        done = fell | time_out
+        for k, v in terms.items():
+            self._episode_sums.setdefault(k, np.zeros(self.num_envs))[:] += v
+        extras = {"time_outs": torch.as_tensor(time_out & ~fell), "log": {}}
+        ids = np.flatnonzero(done)
+        if len(ids):
+            extras["log"] = self._episode_log(ids, fell)
+            self._reset_envs(ids)
+        resample = (self._ep_len % self.resample_steps == 0) & ~done
+        if resample.any():
+            self.command[resample] = self.task.sample_commands(self.rng, int(resample.sum()))
+        self._obs = self._observe()
+        if self.history_len:
+            self.history = np.roll(self.history, -1, axis=1)
+            self.history[:, -1] = self._obs["policy"]
+            self.history[ids] = self._obs["policy"][ids, None]
+        return (self._tensordict(self._obs), torch.as_tensor(reward, dtype=torch.float32),
+                torch.as_tensor(done, dtype=torch.long), extras)
+
+    # --- internals ------------------------------------------------------------------
+    def _observe(self) -> dict[str, np.ndarray]:
+        ground = self._base_ground()
+        p = proprio(self.layout, self.sim.qpos, self.sim.qvel, ground)
+        clean = self.task.observe(p, self.action, self.command)
+        noisy = self.noise.apply(clean, self.rng) if self.noise is not None else clean
+        feet = self._foot_heights() - ground[:, None] if self.has_terrain else np.zeros_like(self.air_time)
+        critic = np.concatenate([clean, p.lin_vel, self.params_obs, feet, p.height[:, None]], axis=1)
+        return {"policy": noisy, "critic": critic}
+
+    def _tensordict(self, obs: dict[str, np.ndarray]) -> TensorDict:
+        data = {k: torch.as_tensor(v, dtype=torch.float32) for k, v in obs.items()}
+        if self.history_len:
+            data["history"] = torch.as_tensor(self.history.reshape(self.num_envs, -1), dtype=torch.float32)
+        return TensorDict(data, batch_size=[self.num_envs])
+
+    def _reset_envs(self, ids: np.ndarray) -> None:
+        self.sim.reset(ids)
+        self._ep_len[ids] = 0
+        self.action[ids] = 0.0
+        self.last_action[ids] = 0.0
+        self.air_time[ids] = 0.0
+        self.in_contact[ids] = True
+        self.command[ids] = self.task.sample_commands(self.rng, len(ids))
+        if self.noise is not None:
+            self.noise.reset(ids, self.rng, self._obs_width())
+        if self._priv_params:
+            cols = [(self.sim.read(a, ids) / np.where(self.sim.nominal(a) == 0, 1.0, self.sim.nominal(a))[None] - 1.0)
+                    .reshape(len(ids), -1) for a in self._priv_nominal.values()]
+            self.params_obs[ids] = np.concatenate(cols, axis=1)
+
+    def _obs_width(self) -> int:
+        return 3 + 3 + 2 + 3 * self.num_actions
+
+    def _base_ground(self) -> np.ndarray:
+        if not self.has_terrain:
+            return np.zeros(self.num_envs)
+        b = self.layout.base_qpos
+        return self.sim.ground_height(self.sim.qpos[:, b][None], self.sim.qpos[:, b + 1][None])[0]
+
+    def _foot_heights(self) -> np.ndarray:
+        """(n, feet) ground height under each foot [m]."""
+        xy = self._geom_xpos[:, self.layout.foot_geoms, :2]
+        return self.sim.ground_height(xy[..., 0].T, xy[..., 1].T).T
+
+    def _update_feet(self, base_ground: np.ndarray) -> np.ndarray:
+        """Advance air times; return (n, feet) air time [s] at touchdowns, else 0."""
+        z = self._geom_xpos[:, self.layout.foot_geoms, 2]
+        ground = self._foot_heights() if self.has_terrain else 0.0
+        clearance = z - ground - self.layout.foot_radius[None]
+        # hysteresis: touch at 2 mm, lift off at 8 mm, so ground chatter is not a step
+        contact = np.where(self.in_contact, clearance < 0.008, clearance < 0.002)
+        touchdown = contact & ~self.in_contact
+        self.air_time += self.dt
+        out = np.where(touchdown, self.air_time, 0.0)
+        self.air_time[contact] = 0.0
+        self.in_contact = contact
+        return out
+
+    def _fell(self, p) -> np.ndarray:
+        meta = self.graph.meta
+        fall_h = meta.fall_height_m if meta.fall_height_m is not None else 0.5 * meta.base_height_m
+        return (p.height < fall_h) | (p.gravity[:, 2] > -0.5)
+
+    def _episode_log(self, ids: np.ndarray, fell: np.ndarray) -> dict[str, float]:
+        out = {}
+        seconds = np.maximum(self._ep_len[ids], 1) * self.dt
+        for k, v in self._episode_sums.items():
+            out[f"/episode_reward/{k}"] = float(np.mean(v[ids] / seconds))
+            v[ids] = 0.0
+        out["/episode/fall_rate"] = float(np.mean(fell[ids]))
+        out["/episode/length_s"] = float(np.mean(seconds))
+        return out

@@ -1,0 +1,154 @@
+"""Velocity tracking for legged robots with a floating base (LittleDog, imported quadrupeds).
+
+    task = WalkTask()                                   # configs/task/walk.yaml
+    layout = WalkLayout.from_model(graph, model)        # index maps, once
+    obs = task.observe(proprio(layout, qpos, qvel), last_action, command)
+
+Every reward, observation and termination of the task is defined here, in one place.
+
+Action: joint set-point offsets, ctrl = nominal pose + action_scale · clip(a, ±clip).
+
+Observation `policy` (the deployable one, proprioception only), per environment:
+  base angular velocity in the base frame (3) [rad/s] · gravity direction in the base
+  frame (3) · command (vx [m/s], yaw rate [rad/s]) (2) · joint positions − nominal (nu)
+  [rad] · joint velocities (nu) [rad/s] · last action (nu).
+
+Reward per control step (weights in `WalkRewards`):
+  + tracking_lin_vel · exp(−|v_xy,cmd − v_xy|² / σ_v²)   base-frame planar velocity
+  + tracking_yaw     · exp(−(ω_z,cmd − ω_z)² / σ_ω²)
+  + lin_vel_z · v_z² + ang_vel_xy · |ω_xy|² + orientation · |g_xy|²   (penalties, w < 0)
+  + base_height · (h − h_nominal)²  + torques · |τ|²  + action_rate · |a − a_prev|²
+  + feet_air_time · Σ_feet (t_air − air_time_target_s) at each touchdown (steps, not shuffles)
+  + termination on a fall
+Termination: base below fall height (robot.yaml) or tilted past 60°; time-outs at
+`episode_s` are reported separately, as rsl_rl expects.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import mujoco
+import numpy as np
+
+from robots.graph import NOMINAL_KEY, BodyGraph
+from transfer.spatial import rotate_inverse
+
+
+@dataclass(frozen=True)
+class WalkRewards:
+    """Reward weights; see the module docstring for each term."""
+
+    tracking_lin_vel: float = 1.0
+    tracking_yaw: float = 0.5
+    lin_vel_z: float = -2.0
+    ang_vel_xy: float = -0.05
+    orientation: float = -2.0
+    base_height: float = -20.0
+    torques: float = -0.002
+    action_rate: float = -0.005
+    feet_air_time: float = 1.0
+    termination: float = -5.0
+
+
+@dataclass(frozen=True)
+class WalkTask:
+    """Command ranges, action scaling and reward shaping of velocity tracking."""
+
+    command_vx_m_s: tuple[float, float] = (0.0, 0.15)
+    command_yaw_rad_s: tuple[float, float] = (-0.3, 0.3)
+    resample_s: float = 5.0  # commands are redrawn this often within an episode [s]
+    episode_s: float = 10.0  # time-out [s]
+    action_scale: float = 0.3  # [rad] per unit action
+    action_clip: float = 3.0
+    tracking_sigma_m_s: float = 0.04
+    yaw_sigma_rad_s: float = 0.25
+    air_time_target_s: float = 0.1
+    rewards: WalkRewards = field(default_factory=WalkRewards)
+
+    def sample_commands(self, rng: np.random.Generator, n: int) -> np.ndarray:
+        return np.stack([rng.uniform(*self.command_vx_m_s, n), rng.uniform(*self.command_yaw_rad_s, n)], axis=1)
+
+    def observe(self, p: Proprio, last_action: np.ndarray, command: np.ndarray) -> np.ndarray:
+        return np.concatenate([p.ang_vel, p.gravity, command, p.joint_pos, p.joint_vel, last_action], axis=1)
+
+    def reward(self, p: Proprio, layout: WalkLayout, command: np.ndarray, action: np.ndarray,
+               last_action: np.ndarray, torque: np.ndarray, touchdown_air: np.ndarray,
+               fell: np.ndarray) -> tuple[np.ndarray, dict[str, np.ndarray]]:
+        """(total, per-term) rewards, (n,) each; touchdown_air (n, feet) [s] is 0 but at touchdown."""
+        w = self.rewards
+        lin_err = np.sum((command[:, :1] - p.lin_vel[:, :1]) ** 2, axis=1) + p.lin_vel[:, 1] ** 2
+        terms = {
+            "tracking_lin_vel": w.tracking_lin_vel * np.exp(-lin_err / self.tracking_sigma_m_s**2),
+            "tracking_yaw": w.tracking_yaw * np.exp(-((command[:, 1] - p.ang_vel[:, 2]) ** 2) / self.yaw_sigma_rad_s**2),
+            "lin_vel_z": w.lin_vel_z * p.lin_vel[:, 2] ** 2,
+            "ang_vel_xy": w.ang_vel_xy * np.sum(p.ang_vel[:, :2] ** 2, axis=1),
+            "orientation": w.orientation * np.sum(p.gravity[:, :2] ** 2, axis=1),
+            "base_height": w.base_height * (p.height - layout.nominal_height) ** 2,
+            "torques": w.torques * np.sum(torque**2, axis=1),
+            "action_rate": w.action_rate * np.sum((action - last_action) ** 2, axis=1),
+            "feet_air_time": w.feet_air_time * np.sum(
+                np.where(touchdown_air > 0, touchdown_air - self.air_time_target_s, 0.0), axis=1)
+            * (command[:, 0] > 0.02),
+            "termination": w.termination * fell,
+        }
+        return sum(terms.values()), terms
+
+
+@dataclass(frozen=True)
+class Proprio:
+    """What the base and joints do, (n, ...) each, in the base frame where it applies."""
+
+    lin_vel: np.ndarray  # (n, 3) [m/s]
+    ang_vel: np.ndarray  # (n, 3) [rad/s]
+    gravity: np.ndarray  # (n, 3) unit gravity direction
+    joint_pos: np.ndarray  # (n, nu) relative to nominal [rad]
+    joint_vel: np.ndarray  # (n, nu) [rad/s]
+    height: np.ndarray  # (n,) base height above the ground under it [m]
+
+
+@dataclass(frozen=True)
+class WalkLayout:
+    """Index maps into qpos/qvel/ctrl, resolved by name once."""
+
+    base_qpos: int  # free joint's qpos address
+    base_dof: int
+    joint_qpos: np.ndarray  # (nu,) qpos address of each actuator's joint
+    joint_dof: np.ndarray
+    nominal_ctrl: np.ndarray  # (nu,)
+    nominal_joint_pos: np.ndarray
+    nominal_height: float
+    foot_geoms: np.ndarray  # geom ids of the feet
+    foot_radius: np.ndarray
+
+    @staticmethod
+    def from_model(graph: BodyGraph, model: mujoco.MjModel) -> WalkLayout:
+        free = [j for j in range(model.njnt) if model.jnt_type[j] == mujoco.mjtJoint.mjJNT_FREE.value]
+        if not free:
+            from robots.errors import UserError
+
+            raise UserError(f"{graph.name} has no floating base: the walk task needs one (task=hop for the hopper)")
+        joints = model.actuator_trnid[:, 0]
+        key = model.key(NOMINAL_KEY)
+        feet = np.array([model.geom(f).id for f in graph.meta.feet], dtype=int)
+        return WalkLayout(
+            base_qpos=int(model.jnt_qposadr[free[0]]), base_dof=int(model.jnt_dofadr[free[0]]),
+            joint_qpos=model.jnt_qposadr[joints].copy(), joint_dof=model.jnt_dofadr[joints].copy(),
+            nominal_ctrl=key.ctrl.copy(), nominal_joint_pos=key.qpos[model.jnt_qposadr[joints]].copy(),
+            nominal_height=float(graph.meta.base_height_m), foot_geoms=feet,
+            foot_radius=model.geom_size[feet, 0].copy() if len(feet) else np.zeros(0),
+        )
+
+
+def proprio(layout: WalkLayout, qpos: np.ndarray, qvel: np.ndarray, ground_z: np.ndarray | float = 0.0) -> Proprio:
+    """The base and joint state from MuJoCo's qpos/qvel; height is above ground_z [m]."""
+    quat = qpos[:, layout.base_qpos + 3 : layout.base_qpos + 7]
+    down = np.broadcast_to(np.array([0.0, 0.0, -1.0]), (len(qpos), 3))
+    return Proprio(
+        lin_vel=rotate_inverse(quat, qvel[:, layout.base_dof : layout.base_dof + 3]),
+        ang_vel=qvel[:, layout.base_dof + 3 : layout.base_dof + 6].copy(),  # MuJoCo: body frame
+        gravity=rotate_inverse(quat, down),
+        joint_pos=qpos[:, layout.joint_qpos] - layout.nominal_joint_pos,
+        joint_vel=qvel[:, layout.joint_dof].copy(),
+        height=qpos[:, layout.base_qpos + 2] - ground_z,
+    )
