@@ -98,7 +98,7 @@ def main(cfg: DictConfig, out: Path) -> dict:
         runner.current_learning_iteration += 1
         chunk_s = time.perf_counter() - tc
         actor = runner.get_inference_policy()
-        ev = evaluate_nominal(graph, lambda g, m: PolicyController(g, m, actor, task, tuple(cfg.walk_command)),
+        ev = evaluate_nominal(graph, lambda g, m, a=actor: PolicyController(g, m, a, task, tuple(cfg.walk_command)),
                               int(cfg.eval_episodes), float(cfg.eval_duration_s), seed)
         runner.alg.train_mode()
         wall = time.perf_counter() - t0

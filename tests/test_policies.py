@@ -43,7 +43,7 @@ def test_observation_groups_and_privileged_params_read_back_from_the_batch(env):
 
 def test_time_outs_are_reported_and_envs_reset_themselves(env):
     steps = env.max_episode_length
-    for k in range(steps):
+    for _ in range(steps):
         _, rew, dones, extras = env.step(torch.zeros(8, env.num_actions))
     assert dones.all() and extras["time_outs"].all()
     assert (env.episode_length_buf == 0).all()
