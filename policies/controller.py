@@ -39,6 +39,7 @@ class PolicyController:
 
     def __post_init__(self) -> None:
         self.layout = WalkLayout.from_model(self.graph, self.model)
+        self.prior = self.task.prior(self.graph, self.model)
         self.actor.eval()
 
     def reset(self) -> None:
@@ -49,12 +50,15 @@ class PolicyController:
         if self._last is None or len(self._last) != n or np.all(np.asarray(time_s) <= self.model.opt.timestep * 2):
             self._last = np.zeros((n, self.model.nu))
         cmd = np.broadcast_to(np.asarray(self.command, float), (n, 2))
-        obs = self.task.observe(proprio(self.layout, qpos, qvel), self._last, cmd)
+        t = np.broadcast_to(np.asarray(time_s, float), (n,))
+        phase = None if self.prior is None else self.prior.phase_obs(t)
+        obs = self.task.observe(proprio(self.layout, qpos, qvel), self._last, cmd, phase)
         with torch.inference_mode():
             action = self.actor(TensorDict({"policy": torch.as_tensor(obs, dtype=torch.float32)}, batch_size=[n]))
         a = np.clip(action.numpy().astype(np.float64), -self.task.action_clip, self.task.action_clip)
         self._last = a
-        return self.layout.nominal_ctrl + self.task.action_scale * a
+        base = self.layout.nominal_ctrl if self.prior is None else self.prior.ctrl(t, qpos, cmd)
+        return base + self.task.action_scale * a
 
 
 def latest_checkpoint(run_dir: Path) -> Path:

@@ -32,8 +32,9 @@ def env():
 def test_observation_groups_and_privileged_params_read_back_from_the_batch(env):
     obs = env.get_observations()
     nu = env.num_actions
-    assert obs["policy"].shape == (8, 8 + 3 * nu)
-    assert obs["history"].shape == (8, 3 * (8 + 3 * nu))
+    width = 8 + 3 * nu + 2  # + gait phase (sin, cos) of the trot prior
+    assert obs["policy"].shape == (8, width)
+    assert obs["history"].shape == (8, 3 * width)
     true = env.sim.read("body/trunk/mass")[:, 0, 0] / env.sim.nominal("body/trunk/mass")[0, 0] - 1.0
     assert np.allclose(env.params_obs[:, 0], true)
     assert np.ptp(true) > 0.01  # environments really differ

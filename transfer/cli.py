@@ -4,6 +4,8 @@
     s2r run robot=littledog controller=trot terrain=flat duration_s=10
     s2r bench sim robot=littledog num_envs=512
     s2r dr show robot=littledog dr=wide
+    s2r rollout robot=littledog controller=excite target=littledog_b episodes=5 out=target.mcap
+    s2r log info target.mcap
     s2r run -m robot=hopper,littledog      # Hydra multirun
 
 Experiment subcommands take Hydra overrides (`key=value`, `-m`), write their resolved
@@ -32,13 +34,16 @@ APPS: dict[tuple[str, ...], str] = {
     ("target", "show"): "transfer.apps.target_show",
     ("train",): "policies.train_app",
     ("export",): "policies.export",
+    ("bench", "train"): "policies.bench_train",
     ("experiment", "hopper_dr"): "transfer.apps.hopper_dr",
     ("dr", "show"): "transfer.apps.dr_show",
+    ("rollout",): "transfer.apps.rollout",
 }
 # utility subcommands with plain flags -> module whose `main(argv)` runs them
 UTILITIES: dict[str, str] = {
     "robot": "robots.cli",
     "report": "transfer.aggregate",
+    "log": "transfer.apps.log_info",
 }
 USAGE = """usage: s2r COMMAND ...
 
@@ -50,6 +55,8 @@ commands:
   experiment hopper_dr         the seed's 1-D hopper domain-randomization experiment
   demo                         the main job (make demo)
   eval                         a controller on every member of a held-out target
+  rollout                      record a controller or excitation under a target to MCAP
+  log info FILE                a rollout log: robot, episodes, signals, rates, recovery
   report DIR                   one per-body report over every run under DIR
   target show NAME dr=...      a held-out target's values and its coverage by a DR
 """

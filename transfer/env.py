@@ -53,6 +53,7 @@ class LocomotionEnv(VecEnv):
         self.has_terrain = terrain is not None
         self.noise = dr.observation_noise() if dr is not None else None
         self.layout = WalkLayout.from_model(graph, self.sim.model)
+        self.prior = task.prior(graph, self.sim.model)
         self.num_actions = self.sim.model.nu
         self.dt = self.sim.dt
         self.max_episode_length = int(round(task.episode_s / self.dt))
@@ -92,7 +93,7 @@ class LocomotionEnv(VecEnv):
     def step(self, actions: torch.Tensor):
         a = np.clip(actions.detach().cpu().numpy().astype(np.float64), -self.task.action_clip, self.task.action_clip)
         self.last_action, self.action = self.action, a
-        self.sim.step(self.layout.nominal_ctrl + self.task.action_scale * a)
+        self.sim.step(self._base_ctrl() + self.task.action_scale * a)
         self._ep_len += 1
         ground = self._base_ground()
         p = proprio(self.layout, self.sim.qpos, self.sim.qvel, ground)
@@ -121,10 +122,16 @@ class LocomotionEnv(VecEnv):
                 torch.as_tensor(done, dtype=torch.long), extras)
 
     # --- internals ------------------------------------------------------------------
+    def _base_ctrl(self) -> np.ndarray:
+        if self.prior is None:
+            return self.layout.nominal_ctrl
+        return self.prior.ctrl(self.sim.time, self.sim.qpos, self.command)
+
     def _observe(self) -> dict[str, np.ndarray]:
         ground = self._base_ground()
         p = proprio(self.layout, self.sim.qpos, self.sim.qvel, ground)
-        clean = self.task.observe(p, self.action, self.command)
+        phase = None if self.prior is None else self.prior.phase_obs(self.sim.time)
+        clean = self.task.observe(p, self.action, self.command, phase)
         noisy = self.noise.apply(clean, self.rng) if self.noise is not None else clean
         feet = self._foot_heights() - ground[:, None] if self.has_terrain else np.zeros_like(self.air_time)
         critic = np.concatenate([clean, p.lin_vel, self.params_obs, feet, p.height[:, None]], axis=1)
@@ -152,7 +159,7 @@ class LocomotionEnv(VecEnv):
             self.params_obs[ids] = np.concatenate(cols, axis=1)
 
     def _obs_width(self) -> int:
-        return 3 + 3 + 2 + 3 * self.num_actions
+        return 3 + 3 + 2 + 3 * self.num_actions + (0 if self.prior is None else 2)
 
     def _base_ground(self) -> np.ndarray:
         if not self.has_terrain:

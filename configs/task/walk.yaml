@@ -8,9 +8,10 @@ resample_s: 5.0
 episode_s: 10.0
 action_scale: 0.3               # [rad] per unit action
 action_clip: 3.0
-tracking_sigma_m_s: 0.04
+tracking_sigma_m_s: 0.08
 yaw_sigma_rad_s: 0.25
 air_time_target_s: 0.1
+gait_prior: trot                # trot: residuals on the trot generator (transfer/tasks/gait_prior.py); none: from scratch
 rewards:
   _target_: transfer.tasks.walk.WalkRewards
   tracking_lin_vel: 1.0
@@ -21,5 +22,5 @@ rewards:
   base_height: -20.0
   torques: -0.002
   action_rate: -0.005
-  feet_air_time: 1.0
+  feet_air_time: 0.5
   termination: -5.0

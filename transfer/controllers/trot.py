@@ -192,8 +192,8 @@ class TrotController:
             self._foot0[:, 2] = -gait.stance_height_m
         logger.debug("trot %s, legs %s", gait, self.geometry)
 
-    def foot_targets(self, time_s: np.ndarray, qpos: np.ndarray) -> np.ndarray:
-        """Foot-centre targets in the hip frames [m], (nenv, 4, 3)."""
+    def foot_targets(self, time_s: np.ndarray, qpos: np.ndarray, stride_scale: np.ndarray | None = None) -> np.ndarray:
+        """Foot-centre targets in the hip frames [m], (nenv, 4, 3); stride_scale (nenv,) scales L."""
         g = self.gait
         w, x, y, z = np.moveaxis(qpos[:, self._quat_adr : self._quat_adr + 4], -1, 0)
         yaw = np.arctan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
@@ -204,6 +204,8 @@ class TrotController:
             * ramp[:, None]
             * (1.0 + g.heading_gain * np.clip(yaw, -0.3, 0.3)[:, None] * self._left)
         )  # (nenv, 4)
+        if stride_scale is not None:
+            stride = stride * np.asarray(stride_scale)[:, None]
         phase = np.mod(time_s[:, None] / g.period_s + self._phase, 1.0)
         stance = phase < g.duty
         s_stance = phase / g.duty
@@ -220,17 +222,19 @@ class TrotController:
         targets[..., 2] += lift + g.level_gain * dz
         return targets
 
-    def __call__(self, time_s: np.ndarray, qpos: np.ndarray, qvel: np.ndarray) -> np.ndarray:
+    def __call__(self, time_s: np.ndarray, qpos: np.ndarray, qvel: np.ndarray,
+                 stride_scale: np.ndarray | None = None) -> np.ndarray:
         """(nenv,), (nenv, nq), (nenv, nv) -> (nenv, nu) joint position set-points [rad].
 
         time_s is the time since the gait started [s] (a scalar broadcasts); qvel is
-        not used (it completes the controller signature).
+        not used (it completes the controller signature); stride_scale (nenv,) scales
+        each environment's stride (0: trot in place).
         """
         qpos = np.asarray(qpos, dtype=float)
         if qpos.ndim != 2:
             raise ValueError(f"qpos must be (nenv, nq), got shape {qpos.shape}")
         time_s = np.broadcast_to(np.asarray(time_s, dtype=float), qpos.shape[:1])
-        q = leg_ik(self.foot_targets(time_s, qpos), self.geometry)  # (nenv, 4, 3)
+        q = leg_ik(self.foot_targets(time_s, qpos, stride_scale), self.geometry)  # (nenv, 4, 3)
         ctrl = np.empty((qpos.shape[0], self.nu))
         ctrl[:, self._columns] = q.reshape(len(qpos), -1)
         return ctrl

@@ -6,12 +6,15 @@
 
 Every reward, observation and termination of the task is defined here, in one place.
 
-Action: joint set-point offsets, ctrl = nominal pose + action_scale · clip(a, ±clip).
+Action: joint set-point offsets, ctrl = prior + action_scale · clip(a, ±clip), where the
+prior is the trot generator's set-points (`gait_prior: trot`, `transfer.tasks.gait_prior`)
+or the nominal pose (`gait_prior: none`).
 
 Observation `policy` (the deployable one, proprioception only), per environment:
   base angular velocity in the base frame (3) [rad/s] · gravity direction in the base
   frame (3) · command (vx [m/s], yaw rate [rad/s]) (2) · joint positions − nominal (nu)
-  [rad] · joint velocities (nu) [rad/s] · last action (nu).
+  [rad] · joint velocities (nu) [rad/s] · last action (nu) · with the trot prior, the
+  gait phase (sin, cos) (2).
 
 Reward per control step (weights in `WalkRewards`):
   + tracking_lin_vel · exp(−|v_xy,cmd − v_xy|² / σ_v²)   base-frame planar velocity
@@ -47,7 +50,7 @@ class WalkRewards:
     base_height: float = -20.0
     torques: float = -0.002
     action_rate: float = -0.005
-    feet_air_time: float = 1.0
+    feet_air_time: float = 0.5
     termination: float = -5.0
 
 
@@ -61,16 +64,39 @@ class WalkTask:
     episode_s: float = 10.0  # time-out [s]
     action_scale: float = 0.3  # [rad] per unit action
     action_clip: float = 3.0
-    tracking_sigma_m_s: float = 0.04
+    tracking_sigma_m_s: float = 0.08
     yaw_sigma_rad_s: float = 0.25
     air_time_target_s: float = 0.1
+    gait_prior: str = "trot"  # trot: residuals on a trot generator (transfer.tasks.gait_prior); none
     rewards: WalkRewards = field(default_factory=WalkRewards)
+
+    def __post_init__(self) -> None:
+        if self.gait_prior not in ("trot", "none"):
+            from robots.errors import UserError
+
+            raise UserError(f"task.gait_prior={self.gait_prior!r}: use trot or none")
+
+    def prior(self, graph: BodyGraph, model: mujoco.MjModel):
+        """The gait prior of this task for the robot, or None."""
+        if self.gait_prior == "none":
+            return None
+        from transfer.tasks.gait_prior import TrotPrior
+
+        prior = TrotPrior.build(graph, model)
+        if prior is None:
+            from robots.errors import UserError
+
+            raise UserError(f"task.gait_prior=trot needs LittleDog-like legs, which {graph.name} lacks; "
+                            "train with task.gait_prior=none")
+        return prior
 
     def sample_commands(self, rng: np.random.Generator, n: int) -> np.ndarray:
         return np.stack([rng.uniform(*self.command_vx_m_s, n), rng.uniform(*self.command_yaw_rad_s, n)], axis=1)
 
-    def observe(self, p: Proprio, last_action: np.ndarray, command: np.ndarray) -> np.ndarray:
-        return np.concatenate([p.ang_vel, p.gravity, command, p.joint_pos, p.joint_vel, last_action], axis=1)
+    def observe(self, p: Proprio, last_action: np.ndarray, command: np.ndarray,
+                phase: np.ndarray | None = None) -> np.ndarray:
+        parts = [p.ang_vel, p.gravity, command, p.joint_pos, p.joint_vel, last_action]
+        return np.concatenate(parts if phase is None else [*parts, phase], axis=1)
 
     def reward(self, p: Proprio, layout: WalkLayout, command: np.ndarray, action: np.ndarray,
                last_action: np.ndarray, torque: np.ndarray, touchdown_air: np.ndarray,

@@ -1,0 +1,11 @@
+# s2r bench train: throughput side by side, and wall time to a walking policy
+defaults:
+  - train
+  - override dr: none
+  - _self_
+
+repeats: 3
+time_to_walk: true
+hydra:
+  run:
+    dir: outputs/bench_train/${now:%Y-%m-%d_%H-%M-%S}

@@ -1,0 +1,117 @@
+"""The training loop shared by `s2r train` and `s2r bench train`.
+
+    runner = make_runner(env, train_cfg(cfg), out)
+    result = train(runner, env, graph, task, out, TrainBudget(...), walk=WalkCheck(...))
+
+rsl_rl's `OnPolicyRunner.learn` runs in chunks; after each chunk the policy is evaluated
+on the nominal robot on flat ground and a progress line is printed. rsl_rl's own
+per-iteration report is redirected to `rsl_rl.log` in the run directory.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import json
+import logging
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+from omegaconf import DictConfig, OmegaConf
+
+from policies.controller import PolicyController
+from policies.nominal import evaluate_nominal
+
+log = logging.getLogger(__name__)
+
+
+@dataclass(frozen=True)
+class TrainBudget:
+    max_iterations: int
+    time_budget_s: float
+    eval_every: int
+
+
+@dataclass(frozen=True)
+class WalkCheck:
+    """The nominal evaluation after each chunk, and when it counts as walking."""
+
+    episodes: int = 20
+    duration_s: float = 20.0
+    command: tuple[float, float] = (0.10, 0.0)
+    success_rate: float = 0.9
+    stop_when_walking: bool = False
+
+
+def train_cfg(cfg: DictConfig) -> dict:
+    out = OmegaConf.to_container(cfg.policy, resolve=True)
+    assert isinstance(out, dict)
+    out.setdefault("multi_gpu", None)
+    return out
+
+
+@contextlib.contextmanager
+def quiet(out: Path):
+    """rsl_rl prints a report per iteration: send it to out/rsl_rl.log."""
+    with open(out / "rsl_rl.log", "a") as f, contextlib.redirect_stdout(f):
+        yield
+
+
+def make_runner(env, tcfg: dict, out: Path, robot: str, dr: str, task_cfg: dict):
+    from rsl_rl.runners import OnPolicyRunner
+
+    with quiet(out):
+        runner = OnPolicyRunner(env, tcfg, log_dir=str(out), device="cpu")
+    obs = env.get_observations()
+    (out / "policy.json").write_text(json.dumps({
+        "robot": robot, "dr": dr, "actor": tcfg["actor"], "obs_groups": tcfg["obs_groups"],
+        "obs_dims": {k: int(v.shape[1]) for k, v in obs.items()}, "num_actions": env.num_actions,
+        "task": task_cfg,
+    }, indent=2))
+    return runner
+
+
+def train(runner, env, graph, task, out: Path, budget: TrainBudget, walk: WalkCheck, seed: int) -> dict:
+    """Learn until the budget (or walking, if asked); progress and final nominal evaluation."""
+    start_it = runner.current_learning_iteration
+    history: list[dict] = []
+    time_to_walk = None
+    t0 = time.perf_counter()
+    steps_per_it = runner.cfg["num_steps_per_env"] * env.num_envs
+    while runner.current_learning_iteration - start_it < budget.max_iterations:
+        chunk = min(budget.eval_every, budget.max_iterations - (runner.current_learning_iteration - start_it))
+        tc = time.perf_counter()
+        with quiet(out):
+            runner.learn(chunk, init_at_random_ep_len=runner.current_learning_iteration == start_it)
+        runner.current_learning_iteration += 1
+        chunk_s = time.perf_counter() - tc
+        actor = runner.get_inference_policy()
+        ev = evaluate_nominal(graph, lambda g, m, a=actor: PolicyController(g, m, a, task, walk.command),
+                              walk.episodes, walk.duration_s, seed)
+        runner.alg.train_mode()
+        wall = time.perf_counter() - t0
+        it = runner.current_learning_iteration
+        rew = float(np.mean(runner.logger.rewbuffer)) if runner.logger.rewbuffer else float("nan")
+        row = {"iteration": it, "wall_time_s": wall, "env_steps": (it - start_it) * steps_per_it,
+               "steps_per_s": chunk * steps_per_it / chunk_s, "mean_reward": rew, **ev}
+        history.append(row)
+        walking = ev["success_rate"] >= walk.success_rate
+        if time_to_walk is None and walking:
+            time_to_walk = wall
+        done = max((it - start_it) / budget.max_iterations, wall / budget.time_budget_s)
+        print(f"it {it:5d}  {row['steps_per_s']:7.0f} steps/s  reward {rew:7.2f}  nominal success "
+              f"{ev['success_rate']:4.0%}  speed {ev['speed_cm_s']:5.2f} cm/s  elapsed {wall:5.0f} s  "
+              f"ETA {wall / max(done, 1e-9) - wall:5.0f} s", flush=True)
+        if walking and walk.stop_when_walking:
+            break
+        if wall >= budget.time_budget_s:
+            print(f"time budget of {budget.time_budget_s:g} s reached")
+            break
+    final = history[-1] if history else {"success_rate": float("nan"), "speed_cm_s": float("nan")}
+    return {
+        "wall_time_s": time.perf_counter() - t0,
+        "env_steps": int((runner.current_learning_iteration - start_it) * steps_per_it),
+        "iterations": runner.current_learning_iteration, "success_rate": final["success_rate"],
+        "speed_cm_s": final["speed_cm_s"], "time_to_walk_s": time_to_walk, "history": history,
+    }

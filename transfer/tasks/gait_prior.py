@@ -1,0 +1,46 @@
+"""A trot as the policy's prior: the policy learns residuals on a trajectory generator.
+
+    prior = TrotPrior.build(graph, model)           # None for robots without LittleDog's legs
+    ctrl = prior.ctrl(time_s, qpos, command) + action_scale * action
+    obs_extra = prior.phase_obs(time_s)             # sin, cos of the gait phase
+
+As in Lee et al. (2020, blind ANYmal over rough terrain) and PMTG (Iscen et al. 2018): a
+periodic foot-trajectory generator (the trot of `transfer.controllers.trot`, with its
+stride scaled by the commanded speed and its heading feedback off, since the command
+sets the yaw rate) proposes set-points, and the policy adds joint offsets. The policy
+sees the gait phase. The generator makes learning fast on two cores; the policy does
+the balancing, speed tracking and terrain adaptation. `prior: none` trains from scratch.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass
+
+import numpy as np
+
+from transfer.controllers.trot import TrotController, TrotGait
+
+
+@dataclass(frozen=True)
+class TrotPrior:
+    trot: TrotController
+    nominal_speed_m_s: float  # the speed the unscaled stride gives (measured: 0.65 of no-slip)
+
+    @staticmethod
+    def build(graph, model, gait: TrotGait | None = None) -> TrotPrior | None:
+        gait = dataclasses.replace(gait or TrotGait(), heading_gain=0.0, ramp_s=0.0)
+        try:
+            trot = TrotController(graph, model, gait)
+        except (ValueError, KeyError):
+            return None
+        no_slip = gait.step_length_m / (gait.duty * gait.period_s)
+        return TrotPrior(trot, 0.65 * no_slip)
+
+    def ctrl(self, time_s: np.ndarray, qpos: np.ndarray, command: np.ndarray) -> np.ndarray:
+        scale = np.clip(command[:, 0] / self.nominal_speed_m_s, 0.0, 2.0)
+        return self.trot(time_s, qpos, None, stride_scale=scale)
+
+    def phase_obs(self, time_s: np.ndarray) -> np.ndarray:
+        phase = 2 * np.pi * np.asarray(time_s) / self.trot.gait.period_s
+        return np.stack([np.sin(phase), np.cos(phase)], axis=1)
