@@ -25,7 +25,7 @@ actor:
   obs_normalization: true
   distribution_cfg:
     class_name: GaussianDistribution
-    init_std: 0.8
+    init_std: 0.5
 critic:
   class_name: MLPModel
   hidden_dims: [128, 128, 128]

@@ -6,7 +6,7 @@ command_vx_m_s: [0.0, 0.15]     # forward speed commands [m/s]
 command_yaw_rad_s: [-0.3, 0.3]  # yaw-rate commands [rad/s]
 resample_s: 5.0
 episode_s: 10.0
-action_scale: 0.3               # [rad] per unit action
+action_scale: 0.1               # [rad] per unit action (residuals on the trot prior stay small)
 action_clip: 3.0
 tracking_sigma_m_s: 0.08
 yaw_sigma_rad_s: 0.25

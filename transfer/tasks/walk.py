@@ -62,7 +62,7 @@ class WalkTask:
     command_yaw_rad_s: tuple[float, float] = (-0.3, 0.3)
     resample_s: float = 5.0  # commands are redrawn this often within an episode [s]
     episode_s: float = 10.0  # time-out [s]
-    action_scale: float = 0.3  # [rad] per unit action
+    action_scale: float = 0.1  # [rad] per unit action (residuals on the prior)
     action_clip: float = 3.0
     tracking_sigma_m_s: float = 0.08
     yaw_sigma_rad_s: float = 0.25

@@ -1,0 +1,29 @@
+# s2r rollout: record a controller or excitation under a target to MCAP (transfer/apps/rollout.py)
+defaults:
+  - robot: littledog
+  - controller: ${robot}
+  - target: ${robot}_b     # configs/target/<robot>_b.yaml
+  - _self_
+
+member: null          # one member of the target by name; null: every member
+episodes: 5           # per member (one Sim of this many environments)
+duration_s: null      # episode length [s]; null: the target's duration_s
+out: null             # the log; null: <run dir>/rollouts.mcap
+seed: 0
+nthread: null
+noise:                # Gaussian sensor noise on the logged qpos / qvel (truth stays in the sim)
+  qpos_std: 0.0       # [rad], [m]
+  qvel_std: 0.0       # [rad/s], [m/s]
+log:                  # transfer.logs.LogWriter options
+  float_dtype: float32   # float64 doubles the file (sim data compresses poorly)
+  flush_every_s: 1.0     # data per chunk: the most a killed recorder loses [s]
+  view_hz: 50.0          # Foxglove JSON channels; 0: none
+
+hydra:
+  run:
+    dir: outputs/rollout/${now:%Y-%m-%d_%H-%M-%S}
+  sweep:
+    dir: multirun/rollout/${now:%Y-%m-%d_%H-%M-%S}
+    subdir: ${hydra.job.num}_${hydra.job.override_dirname}
+  job:
+    chdir: false

@@ -1,0 +1,420 @@
+"""Rollout logs in MCAP: a fast bulk channel per episode, a Foxglove-viewable one beside it.
+
+    with LogWriter("rollouts.mcap") as w:
+        ep = w.begin_episode(EpisodeMeta(robot="littledog", ...), recording={"noise": ...})
+        w.append(ep, {"time": t, "qpos": q, "qvel": v, "ctrl": u})   # (n, ...) rows, any n
+        w.end_episode(ep)
+    log = read_log("rollouts.mcap", robot="littledog")    # log.episodes, log.report
+
+Layout (docs/log_schema.md has the full schema, for converting a real robot's logs):
+
+- `/s2r/epNNNN/bulk`: message encoding `s2r.block`. Each message is a block of consecutive
+  rows of one episode: `<QI` (first row, row count) then each signal's rows as raw
+  little-endian C-order bytes, in the episode's layout order. Floats are float32 by default
+  (`float_dtype`), `time` float64, integer signals kept. One block per `flush_every_s` of
+  data, and every block ends its MCAP chunk and is flushed to the OS: a killed writer
+  loses at most the block it was filling (default 1 s of data).
+- `/s2r/epNNNN/state` (JSON, jsonschema) at `view_hz`: base pose, joint positions,
+  commands, torques and contacts by name, for Foxglove's plots. Readers here skip it.
+- Metadata records, outside chunks: `s2r.log` (format, version) first; `s2r.episode` per
+  episode before its first block (EpisodeMeta, layout, column names, the free-form
+  `recording` dict and a CRC-32 of them); `s2r.episode_end` (rows) when it ends.
+
+Reading walks the file record by record (`transfer.log_salvage`), validates each chunk's
+CRC, skips and reports bad chunks, and stops at a cut, so a file cut off mid-write yields
+every complete chunk before the cut. An episode whose rows have a hole (a bad chunk)
+comes back as two Episodes (an Episode is continuous); `LogContents.report` says what was
+recovered and lost. Arrays come back in their stored dtype (float32 by default).
+
+Why this encoding (docs/log_schema.md, benchmarks/bench_logs.py): float32 blocks read at
+0.4–1.5 M steps/s and write at 0.4–0.7 M, 20–60× one JSON message per step, in files 2.6×
+smaller. The view costs most of the writer's time (mcap spends ~15 µs a message) and 40%
+of the file; `view_hz=0` drops it. Memory: the writer holds one block per open episode;
+the reader holds the file's bulk payloads until it returns the arrays.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import logging
+import struct
+from collections import defaultdict
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from robots.errors import UserError
+from transfer import log_salvage as salvage
+from transfer.log_salvage import BadRecord, EpisodeInfo, record_crc
+from transfer.rollouts import REQUIRED_SIGNALS, Episode, EpisodeMeta
+
+log = logging.getLogger(__name__)
+
+FORMAT, VERSION = "s2r-log", "1"
+LIBRARY = "sim2real-transfer"  # the MCAP header's library field starts with it
+BLOCK_ENCODING = "s2r.block"
+LOG_RECORD, EPISODE_RECORD, END_RECORD = "s2r.log", "s2r.episode", "s2r.episode_end"
+_BLOCK_HEAD = struct.Struct("<QI")  # first row, row count
+
+
+@dataclass
+class _Open:
+    """Writer-side state of one episode."""
+
+    index: int
+    meta: EpisodeMeta
+    recording: dict
+    columns: dict[str, list[str]]
+    layout: list[dict] | None = None
+    channel: int = 0
+    view: View | None = None
+    buffers: dict[str, list[np.ndarray]] = dataclasses.field(default_factory=dict)
+    buffered: int = 0
+    rows: int = 0
+    blocks: int = 0
+    open: bool = True
+
+
+class LogWriter:
+    """Streams episodes into one MCAP file; `begin_episode` → `append`* → `end_episode`.
+
+    Episodes may interleave (parallel simulations). `close()` (or leaving the `with`
+    block, also on an exception) ends open episodes and writes the MCAP summary.
+
+    Args:
+        path: the file to write (replaced).
+        float_dtype: storage dtype of float signals (`time` is always float64).
+        flush_every_s: data per block and chunk [s of episode time]; the most a kill loses.
+        view_hz: rate of the Foxglove JSON channels (0: none).
+        compression: chunk compression, "zstd", "lz4" or "none".
+    """
+
+    def __init__(self, path: str | Path, *, float_dtype=np.float32, flush_every_s: float = 1.0,
+                 view_hz: float = 50.0, compression: str = "zstd"):
+        from mcap.writer import CompressionType, Writer
+
+        kinds = {"zstd": CompressionType.ZSTD, "lz4": CompressionType.LZ4, "none": CompressionType.NONE}
+        if compression not in kinds:
+            raise ValueError(f"compression {compression!r}: choose one of {', '.join(kinds)}")
+        self.path = Path(path)
+        self.float_dtype = np.dtype(float_dtype)
+        self.flush_every_s, self.view_hz = float(flush_every_s), float(view_hz)
+        self._file = self.path.open("wb")
+        # chunks end at block boundaries (flush); the size limit only guards huge blocks
+        self.mcap = Writer(self._file, chunk_size=64 << 20, compression=kinds[compression])
+        self.mcap.start(profile="", library=f"{LIBRARY} {FORMAT}/{VERSION}")
+        self.mcap.add_metadata(LOG_RECORD, {"format": FORMAT, "version": VERSION})
+        self._episodes: list[_Open] = []
+        self._closed = False
+
+    def begin_episode(self, meta: EpisodeMeta, recording: Mapping[str, Any] | None = None,
+                      columns: Mapping[str, Sequence[str]] | None = None) -> int:
+        """A new episode's index. columns: names of each signal's columns (default `qpos[3]`)."""
+        index = len(self._episodes)
+        self._episodes.append(_Open(index, meta, dict(recording or {}), {k: list(v) for k, v in (columns or {}).items()}))
+        return index
+
+    def append(self, episode: int, signals: Mapping[str, np.ndarray]) -> None:
+        """Rows (n, ...) of every signal of the episode; copied, so live views are fine."""
+        ep = self._episodes[episode]
+        if not ep.open:
+            raise ValueError(f"episode {episode} has ended")
+        if ep.layout is None:
+            self._start(ep, signals)
+        assert ep.layout is not None
+        names = [s["name"] for s in ep.layout]
+        if set(signals) != set(names):
+            raise ValueError(f"episode {episode}: signals {sorted(signals)} differ from its first rows' {sorted(names)}")
+        rows = {s["name"]: np.array(signals[s["name"]], dtype=s["dtype"]) for s in ep.layout}
+        bad = [f"{s['name']} {r.shape}" for s, r in zip(ep.layout, rows.values()) if list(r.shape[1:]) != s["shape"]]
+        n = {len(r) for r in rows.values()}
+        if bad or len(n) != 1:
+            raise ValueError(f"episode {episode}: rows {', '.join(bad) or sorted(n)} do not fit its layout "
+                             f"{[(s['name'], s['shape']) for s in ep.layout]} or one row count")
+        for name, r in rows.items():
+            ep.buffers[name].append(r)
+        count = n.pop()
+        ep.rows += count
+        ep.buffered += count
+        block = self.rows_per_block(ep.meta.control_dt_s)
+        if ep.buffered >= block:
+            self._emit(ep, block)
+
+    def rows_per_block(self, control_dt_s: float) -> int:
+        """Rows of an episode sampled every control_dt_s [s] that make one block (and chunk)."""
+        return max(1, int(round(self.flush_every_s / control_dt_s)))
+
+    def end_episode(self, episode: int) -> None:
+        ep = self._episodes[episode]
+        if not ep.open:
+            return
+        ep.open = False
+        if ep.buffered:
+            self._emit(ep, ep.buffered)
+        self.mcap.add_metadata(END_RECORD, {"episode": str(ep.index), "rows": str(ep.rows)})
+        self.mcap.flush()
+        ep.buffers.clear()
+
+    def close(self) -> None:
+        if self._closed:
+            return
+        for ep in self._episodes:
+            self.end_episode(ep.index)
+        self.mcap.finish()
+        self._file.close()
+        self._closed = True
+
+    def __enter__(self) -> LogWriter:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+    def _start(self, ep: _Open, signals: Mapping[str, np.ndarray]) -> None:
+        missing = [s for s in REQUIRED_SIGNALS if s not in signals]
+        if missing:
+            raise ValueError(f"episode {ep.index} of {ep.meta.robot}: missing signals {missing}")
+        order = [*REQUIRED_SIGNALS, *(s for s in signals if s not in REQUIRED_SIGNALS)]
+        ep.layout = []
+        for name in order:
+            arr = np.asarray(signals[name])
+            shape = list(arr.shape[1:])
+            ep.layout.append({"name": name, "dtype": self._dtype(name, arr).str, "shape": shape})
+            width = int(np.prod(shape))
+            ep.columns.setdefault(name, [name] if not shape else [f"{name}[{i}]" for i in range(width)])
+            ep.buffers[name] = []
+        topic = f"/s2r/ep{ep.index:04d}"
+        ep.channel = self.mcap.register_channel(f"{topic}/bulk", BLOCK_ENCODING, 0, {"episode": str(ep.index)})
+        if self.view_hz > 0:
+            every = max(1, int(round(1.0 / (self.view_hz * ep.meta.control_dt_s))))
+            ep.view = View(self.mcap, topic, ep.columns, every)
+        record = {
+            "episode": str(ep.index), "channel": str(ep.channel),
+            "meta": json.dumps(dataclasses.asdict(ep.meta), default=_jsonable),
+            "layout": json.dumps(ep.layout), "columns": json.dumps(ep.columns),
+            "recording": json.dumps(ep.recording, default=_jsonable),
+        }
+        self.mcap.add_metadata(EPISODE_RECORD, {**record, "crc32": record_crc(record)})
+
+    def _dtype(self, name: str, arr: np.ndarray) -> np.dtype:
+        if name == "time":
+            return np.dtype("<f8")
+        if arr.dtype == bool:
+            return np.dtype("u1")
+        if np.issubdtype(arr.dtype, np.integer):
+            return arr.dtype.newbyteorder("<")
+        return self.float_dtype.newbyteorder("<")
+
+    def _emit(self, ep: _Open, block: int) -> None:
+        assert ep.layout is not None
+        data = {k: np.concatenate(v) for k, v in ep.buffers.items()}
+        first = ep.rows - ep.buffered
+        start = 0
+        while ep.buffered - start >= block:
+            n = block
+            if ep.view is not None:  # the block's view rows go in the block's chunk
+                ep.view.write(first + start, {k: v[start : start + n] for k, v in data.items()})
+            parts = [_BLOCK_HEAD.pack(first + start, n)]
+            parts += [np.ascontiguousarray(data[s["name"]][start : start + n]).tobytes() for s in ep.layout]
+            t = int(round(float(data["time"][start]) * 1e9))
+            self.mcap.add_message(ep.channel, log_time=t, publish_time=t, data=b"".join(parts), sequence=ep.blocks)
+            ep.blocks += 1
+            start += n
+            self.mcap.flush()  # ends the chunk and flushes the file: a kill loses at most one block
+        ep.buffered -= start
+        ep.buffers = {k: [v[start:]] for k, v in data.items()}
+
+
+FREE_SUFFIXES = (".x", ".y", ".z", ".qw", ".qx", ".qy", ".qz")  # qpos columns of a free joint
+VIEW_DECIMALS = 4  # 0.1 mrad, 0.1 mm: finer than any plot shows; JSON digits cost bytes and time
+_VIEWED = {"qpos": "q", "ctrl": "ctrl", "actuator_force": "tau", "contacts": "contact"}
+
+
+class View:
+    """The Foxglove channel of one episode: `<topic>/state`, JSON with a jsonschema.
+
+    Every `every`-th row: time `t`, the base pose (`base`: x y z qw qx qy qz, if qpos has a
+    free joint), joint positions (`q`), commands (`ctrl`), torques (`tau`) and contacts
+    (`contact`) by column name, to `VIEW_DECIMALS`; non-finite values are written as 0
+    (JSON has no NaN; the bulk channel keeps the truth). One message per row, because
+    mcap's per-message cost (~15 µs) dominates; a template, because json.dumps is slower.
+    """
+
+    def __init__(self, mcap, topic: str, columns: dict[str, list[str]], every: int):
+        self.mcap, self.every = mcap, every
+        q = columns.get("qpos", [])
+        free = next((i for i in range(len(q) - 6)
+                     if q[i].endswith(".x") and q[i : i + 7] == [q[i][:-2] + s for s in FREE_SUFFIXES]), None)
+        groups = {} if free is None else {"base": ("qpos", [(free + k, s[1:]) for k, s in enumerate(FREE_SUFFIXES)])}
+        skip = set() if free is None else set(range(free, free + 7))
+        for sig, key in _VIEWED.items():
+            if sig in columns:
+                groups[key] = (sig, [(j, c) for j, c in enumerate(columns[sig]) if sig != "qpos" or j not in skip])
+        self.picks = [(sig, np.array([j for j, _ in cols], dtype=int)) for sig, cols in groups.values()]
+        number = f"%.{VIEW_DECIMALS}f"
+
+        def key_of(name: str) -> str:  # a JSON string, safe inside a %-template
+            return json.dumps(name).replace("%", "%%") + ":"
+
+        parts = [key_of(key) + "{" + ",".join(key_of(c) + ("%d" if sig == "contacts" else number) for _, c in cols) + "}"
+                 for key, (sig, cols) in groups.items()]
+        self.template = '{"t":%.6f' + "".join("," + p for p in parts) + "}"
+        props = {key: {"type": "object", "properties": {c: {"type": "number"} for _, c in cols}}
+                 for key, (_, cols) in groups.items()}
+        schema = {"type": "object", "properties": {"t": {"type": "number"}, **props}}
+        sid = mcap.register_schema("s2r.State", "jsonschema", json.dumps(schema).encode())
+        self.channel = mcap.register_channel(f"{topic}/state", "json", sid)
+
+    def write(self, first_row: int, signals: Mapping[str, np.ndarray]) -> None:
+        """Rows of signals whose row numbers (from first_row) are multiples of every."""
+        time_s = np.asarray(signals["time"], dtype=float)
+        rows = np.arange(-first_row % self.every, len(time_s), self.every)
+        if not len(rows):
+            return
+        values = np.concatenate([np.asarray(signals[sig], dtype=float)[rows][:, cols] for sig, cols in self.picks], axis=1)
+        values = np.nan_to_num(values, nan=0.0, posinf=0.0, neginf=0.0)
+        for t, row in zip(time_s[rows].tolist(), values.tolist()):
+            ns = int(round(t * 1e9))
+            self.mcap.add_message(self.channel, log_time=ns, publish_time=ns, data=(self.template % (t, *row)).encode())
+
+
+def write_log(path: str | Path, episodes: Sequence[Episode], recording: Sequence[Mapping] | None = None,
+              columns: Sequence[Mapping] | None = None, **writer_options) -> Path:
+    """Write whole episodes (e.g. converted from a real robot's logs) to path; returns path."""
+    with LogWriter(path, **writer_options) as w:
+        for i, ep in enumerate(episodes):
+            k = w.begin_episode(ep.meta, recording[i] if recording else None, columns[i] if columns else None)
+            w.append(k, ep.signals)
+            w.end_episode(k)
+    return Path(path)
+
+
+@dataclass(frozen=True)
+class ReadReport:
+    """What a read recovered: bytes, chunks, skipped records, and notes on lost rows."""
+
+    path: str
+    file_bytes: int
+    bytes_read: int  # end of the last complete record
+    complete: bool  # the file ends with its footer (it was closed properly)
+    chunks_read: int
+    bad_records: tuple[BadRecord, ...]
+    notes: tuple[str, ...]  # one line per loss: cut, bad chunk, split or short episode
+
+    @property
+    def recovered(self) -> bool:
+        """True when the reader had to salvage: the file was cut off or had bad records."""
+        return not self.complete or bool(self.bad_records)
+
+    @property
+    def message(self) -> str:
+        if not self.recovered:
+            return f"complete: {self.chunks_read} chunks, {self.file_bytes} bytes"
+        return "recovered: " + "; ".join(self.notes)
+
+
+@dataclass(frozen=True)
+class LogContents:
+    episodes: list[Episode]
+    info: list[EpisodeInfo]  # aligned with episodes
+    report: ReadReport
+
+
+def read_log(path: str | Path, robot: str | None = None, require: Sequence[str] = (),
+             signals: Sequence[str] | None = None) -> LogContents:
+    """Every recoverable episode of a log; see the module docstring.
+
+    Args:
+        robot: the robot the log must be of (UserError otherwise).
+        require: signals every episode must have (UserError otherwise).
+        signals: read only these (plus the required time, qpos, qvel, ctrl); None: all.
+
+    Raises:
+        UserError: no such file, not MCAP, not an s2r log, another robot, missing signals.
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise UserError(f"{path}: no such file")
+    records: dict[int, dict] = {}
+    ends: dict[int, int] = {}
+    owner: dict[int, int] = {}  # bulk channel id -> episode
+    blocks: dict[int, list[tuple[int, int, memoryview]]] = defaultdict(list)
+    topics: set[str] = set()
+    bad: list[BadRecord] = []
+    notes: list[str] = []
+    is_s2r = False
+    end = salvage.End(False, 0, 0, 0, 0)
+    with path.open("rb") as f:
+        try:
+            for ev in salvage.walk(f, keep=owner.__contains__):
+                if isinstance(ev, salvage.ChunkMessages):
+                    topics.update(c.topic for c in ev.channels)
+                    for cid, _, data in ev.messages:
+                        row0, n = _BLOCK_HEAD.unpack_from(data) if len(data) >= _BLOCK_HEAD.size else (0, -1)
+                        blocks[owner[cid]].append((row0, n, data[_BLOCK_HEAD.size :]))
+                elif isinstance(ev, salvage.Metadata):
+                    is_s2r |= ev.name in (LOG_RECORD, EPISODE_RECORD)
+                    if ev.name == EPISODE_RECORD and (rec := salvage.episode_record(ev.data, notes)):
+                        records[rec["episode"]] = rec
+                        owner[rec["channel"]] = rec["episode"]
+                    elif ev.name == END_RECORD and all(ev.data.get(k, "").isdigit() for k in ("episode", "rows")):
+                        ends[int(ev.data["episode"])] = int(ev.data["rows"])
+                elif isinstance(ev, salvage.Channel):
+                    topics.add(ev.topic)
+                elif isinstance(ev, salvage.Header):
+                    is_s2r |= ev.library.startswith(LIBRARY)
+                elif isinstance(ev, BadRecord):
+                    bad.append(ev)
+                    notes.append(f"bad {ev.kind} at byte {ev.offset} skipped: {ev.reason}")
+                elif isinstance(ev, salvage.End):
+                    end = ev
+        except salvage.NotMcapError as err:
+            raise UserError(f"{path}: not an MCAP file ({err})") from None
+    size = path.stat().st_size
+    if not is_s2r:
+        cut = "" if end.complete else f"; it is cut off at byte {end.bytes_read} of {size}"
+        raise UserError(f"{path}: not a sim2real-transfer log (no s2r channels; its topics: "
+                        f"{', '.join(sorted(topics)) or 'none'}{cut}); convert it as docs/log_schema.md describes")
+    if not end.complete:
+        notes.insert(0, f"file cut off at byte {end.bytes_read} of {size} (no footer): read the "
+                        f"{end.chunks_ok} complete chunks before the cut")
+    losses = len(notes)
+    episodes, info = [], []
+    for index in sorted(records):
+        for ep, inf in salvage.episodes(records[index], blocks.get(index, []), ends.get(index), signals, notes, path):
+            episodes.append(ep)
+            info.append(inf)
+    if not end.complete and len(notes) == losses == 1:
+        notes.append("every episode ended and came back whole: no rows lost")
+    report = ReadReport(str(path), size, end.bytes_read, end.complete, end.chunks_ok, tuple(bad), tuple(notes))
+    if report.recovered:
+        log.warning("%s: %s", path, report.message)
+    _check(path, records, episodes, info, robot, require)
+    return LogContents(episodes, info, report)
+
+
+def _check(path: Path, records: dict, episodes: list[Episode], info: list[EpisodeInfo],
+           robot: str | None, require: Sequence[str]) -> None:
+    robots = sorted({r["meta"].robot for r in records.values()})
+    if robot is not None and robots and robots != [robot]:
+        raise UserError(f"{path}: a log of {', '.join(robots)}, not {robot}; "
+                        f"record one of {robot} (s2r rollout robot={robot}) or use robot={robots[0]}")
+    for ep, inf in zip(episodes, info):
+        missing = [s for s in require if s not in ep.signals]
+        if missing:
+            raise UserError(f"{path}: episode {inf.index} ({ep.meta.target or ep.meta.robot}) has no "
+                            f"{', '.join(missing)}; it has {', '.join(ep.signals)}")
+
+
+def _jsonable(x: Any) -> Any:
+    if isinstance(x, np.ndarray):
+        return x.tolist()
+    if isinstance(x, np.generic):
+        return x.item()
+    if isinstance(x, Path):
+        return str(x)
+    raise TypeError(f"{type(x).__name__} is not JSON serializable")
