@@ -10,6 +10,9 @@ height_cm: 4.8       # Learning Locomotion Phase I obstacle height
 seed: 0              # board seed ("A" boards); other seeds are unseen boards
 duration_s: 20.0     # of the tour
 episodes: 10         # per member of the held-out target
+train_budget_s: 180  # the short DR training run [s]; 0 skips it
+train_dr: littledog
+train_overrides: [num_envs=256, eval_every=20, eval_episodes=10]
 nthread: null
 
 hydra:

@@ -51,8 +51,8 @@ def build_env(cfg: DictConfig, graph, seed: int) -> LocomotionEnv:
                          nthread=cfg.nthread, history_len=int(cfg.history_len))
 
 
-@hydra_app("train")
-def main(cfg: DictConfig, out: Path) -> dict:
+def train_run(cfg: DictConfig, out: Path) -> dict:
+    """Train as configured (a composed `train` config) into out; the results dict."""
     seed = int(cfg.seed)
     torch.manual_seed(seed)
     torch.set_num_threads(int(cfg.torch_threads))
@@ -70,3 +70,6 @@ def main(cfg: DictConfig, out: Path) -> dict:
                      float(cfg.walk_success_rate))
     result = train(runner, env, graph, hydra.utils.instantiate(cfg.task), out, budget, walk, seed)
     return {"robot": graph.name, "dr": cfg.dr_name, **result}
+
+
+main = hydra_app("train")(train_run)

@@ -102,7 +102,7 @@ def train(runner, env, graph, task, out: Path, budget: TrainBudget, walk: WalkCh
         done = max((it - start_it) / budget.max_iterations, wall / budget.time_budget_s)
         print(f"it {it:5d}  {row['steps_per_s']:7.0f} steps/s  reward {rew:7.2f}  nominal success "
               f"{ev['success_rate']:4.0%}  speed {ev['speed_cm_s']:5.2f} cm/s  elapsed {wall:5.0f} s  "
-              f"ETA {wall / max(done, 1e-9) - wall:5.0f} s", flush=True)
+              f"ETA {max(0.0, wall / max(done, 1e-9) - wall):5.0f} s", flush=True)
         if walking and walk.stop_when_walking:
             break
         if wall >= budget.time_budget_s:

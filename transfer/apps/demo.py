@@ -6,23 +6,26 @@
 1. A tour: the LittleDog trot over one board of each terrain class, all boards at once
    (one environment per board, `Sim` with a terrain list): speed, distance and falls
    per board, `boards.png`.
-2. The held-out evaluation: the trot on every member of `target` (littledog_b: unseen B
-   boards at the LittleDog evaluation heights on a perturbed robot), `episodes` each,
-   per-board success with 95% intervals and speed; `report.md` and plots.
+2. A short training run: PPO with DR (`train_dr`, `train_budget_s`) on the walk task.
+3. The held-out evaluation: the trot and the trained policy on every member of `target`
+   (littledog_b: unseen B boards at the LittleDog evaluation heights on a perturbed
+   robot), `episodes` each, in one per-board table with 95% intervals; `report.md`.
 `results.json` holds the tour's `tour` rows and the evaluation's `rows`.
 """
 
 from __future__ import annotations
 
+import json
 import logging
 from pathlib import Path
 
 import hydra
 import numpy as np
-from omegaconf import DictConfig
+from omegaconf import DictConfig, OmegaConf
 
 from robots.graph import load_robot
 from transfer.apps.common import hydra_app
+from transfer.apps.eval import policy_factory
 from transfer.episodes import run_episode, summarize
 from transfer.evaluate import evaluate
 from transfer.plots import plot_boards
@@ -59,11 +62,36 @@ def main(cfg: DictConfig, out: Path) -> dict:
     plot_boards(rows, out / "boards.png")
     tour = {"rows": rows, "falls": falls, "speed_cm_s": float(np.mean([r["speed_cm_s"] for r in rows]))}
 
+    methods = {"trot": lambda g, m: hydra.utils.instantiate(cfg.controller, graph=g, model=m)}
+    trained = None
+    if cfg.train_budget_s > 0:
+        trained = _train(cfg, out / "policy")
+        methods["dr"] = policy_factory(out / "policy", Target.from_config(cfg.target))
+
     target = Target.from_config(cfg.target)
-    print(f"\nheld-out target {target.name}: {len(target.members)} members x {cfg.episodes} episodes")
-    episodes = evaluate(graph, target, lambda g, m: hydra.utils.instantiate(cfg.controller, graph=g, model=m),
-                        "trot", int(cfg.episodes), int(cfg.seed), cfg.nthread)
+    print(f"\nheld-out target {target.name}: {len(target.members)} members x {cfg.episodes} episodes, "
+          f"methods {', '.join(methods)}")
+    episodes = []
+    for name, factory in methods.items():
+        episodes += evaluate(graph, target, factory, name, int(cfg.episodes), int(cfg.seed), cfg.nthread)
     report = write_report(episodes, out / "heldout", f"{graph.name} on {target.name}", np.random.default_rng(0))
     print(format_table(report["rows"]))
     print(f"report in {out / 'heldout' / 'report.md'}")
-    return {"robot": graph.name, "controller": "trot", "tour": tour, **report}
+    return {"robot": graph.name, "methods": list(methods), "tour": tour, "training": trained, **report}
+
+
+def _train(cfg: DictConfig, run_dir: Path) -> dict:
+    """A short DR training run (the `train` config with the demo's overrides) into run_dir."""
+    from hydra import compose
+
+    from policies.train_app import train_run
+
+    run_dir.mkdir(parents=True, exist_ok=True)
+    overrides = [f"robot={cfg.robot.name}", f"dr={cfg.train_dr}", f"time_budget_s={cfg.train_budget_s}",
+                 f"seed={cfg.seed}", *cfg.train_overrides]
+    train_cfg = compose(config_name="train", overrides=overrides)
+    print(f"\ntraining a {cfg.robot.name} policy with dr={cfg.train_dr} for {cfg.train_budget_s:g} s")
+    (run_dir / "config.yaml").write_text(OmegaConf.to_yaml(train_cfg, resolve=False))
+    result = train_run(train_cfg, run_dir)
+    (run_dir / "results.json").write_text(json.dumps(result, indent=2, default=float))
+    return {k: result[k] for k in ("wall_time_s", "env_steps", "success_rate", "speed_cm_s", "time_to_walk_s")}
