@@ -22,12 +22,12 @@ import hydra
 import numpy as np
 import torch
 from mujoco.batch import Batch
-from omegaconf import DictConfig, OmegaConf
+from omegaconf import DictConfig
 
 from policies.train_app import build_env
 from policies.training import TrainBudget, WalkCheck, make_runner, quiet, train, train_cfg
 from robots.graph import load_robot
-from transfer.apps.common import hydra_app
+from transfer.apps.common import hydra_app, to_dict
 
 log = logging.getLogger(__name__)
 
@@ -60,7 +60,7 @@ def main(cfg: DictConfig, out: Path) -> dict:
     graph = load_robot(cfg.robot.name)
     env = build_env(cfg, graph, seed)
     tcfg = train_cfg(cfg)
-    runner = make_runner(env, tcfg, out, graph.name, cfg.dr_name, OmegaConf.to_container(cfg.task, resolve=True))
+    runner = make_runner(env, tcfg, out, graph.name, cfg.dr_name, to_dict(cfg.task))
     steps = int(tcfg["num_steps_per_env"])
     raw_sps, col_sps = [], []
     for _ in range(int(cfg.repeats)):  # alternate, so both see the same machine load
@@ -90,7 +90,7 @@ def main(cfg: DictConfig, out: Path) -> dict:
                "collection_s_per_iteration": n * steps / collect, "time_to_walk_s": None}
     if cfg.time_to_walk:
         fresh = make_runner(build_env(cfg, graph, seed), tcfg, out, graph.name, cfg.dr_name,
-                            OmegaConf.to_container(cfg.task, resolve=True))
+                            to_dict(cfg.task))
         budget = TrainBudget(int(cfg.max_iterations), float(cfg.time_budget_s), int(cfg.eval_every))
         walk = WalkCheck(int(cfg.eval_episodes), float(cfg.eval_duration_s), tuple(cfg.walk_command),
                          float(cfg.walk_success_rate), stop_when_walking=True)

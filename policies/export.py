@@ -47,12 +47,12 @@ def export(run_dir: Path, out: Path) -> dict:
     model = compile_world(graph, None)
     layout = WalkLayout.from_model(graph, model)
     out.mkdir(parents=True, exist_ok=True)
-    onnx_model = actor.as_onnx(verbose=False)
+    onnx_model = actor.as_onnx(verbose=False)  # type: ignore[operator]
     onnx_model.eval()
     torch.onnx.export(onnx_model, onnx_model.get_dummy_inputs(), str(out / "policy.onnx"), export_params=True,
                       opset_version=18, input_names=onnx_model.input_names, output_names=onnx_model.output_names,
                       dynamic_axes={"obs": {0: "batch"}, "actions": {0: "batch"}}, dynamo=False)
-    torch.jit.script(actor.as_jit()).save(str(out / "policy.pt"))
+    torch.jit.script(actor.as_jit()).save(str(out / "policy.pt"))  # type: ignore[operator]
     names = [model.actuator(i).name for i in range(model.nu)]
     task = info["task"]
     meta = {

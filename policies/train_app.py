@@ -26,12 +26,12 @@ from pathlib import Path
 import hydra
 import numpy as np
 import torch
-from omegaconf import DictConfig, OmegaConf
+from omegaconf import DictConfig
 
 from policies.controller import latest_checkpoint
 from policies.training import TrainBudget, WalkCheck, make_runner, train, train_cfg
 from robots.graph import load_robot
-from transfer.apps.common import hydra_app, terrain_spec
+from transfer.apps.common import hydra_app, terrain_spec, to_dict
 from transfer.dr import build_dr
 from transfer.env import LocomotionEnv
 
@@ -43,8 +43,9 @@ def build_env(cfg: DictConfig, graph, seed: int) -> LocomotionEnv:
     dr = build_dr(cfg.dr)
     terrain = terrain_spec(cfg)
     boards = None
-    if dr.terrain() is not None:
-        boards = dr.terrain().sample_boards(int(cfg.num_envs), np.random.default_rng(seed))
+    boards_term = dr.terrain()
+    if boards_term is not None:
+        boards = boards_term.sample_boards(int(cfg.num_envs), np.random.default_rng(seed))
     elif terrain is not None:
         boards = terrain
     return LocomotionEnv(graph, task, int(cfg.num_envs), dr=dr, terrain=boards, seed=seed,
@@ -58,7 +59,7 @@ def train_run(cfg: DictConfig, out: Path) -> dict:
     torch.set_num_threads(int(cfg.torch_threads))
     graph = load_robot(cfg.robot.name)
     env = build_env(cfg, graph, seed)
-    task_cfg = OmegaConf.to_container(cfg.task, resolve=True)
+    task_cfg = to_dict(cfg.task)
     runner = make_runner(env, train_cfg(cfg), out, graph.name, cfg.dr_name, task_cfg)
     if cfg.resume:
         ckpt = latest_checkpoint(out)

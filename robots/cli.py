@@ -65,14 +65,14 @@ def param_table(graph: BodyGraph) -> dict[str, float | list[float]]:
     addresses = [f"body/{b.name}/{a}" for b in graph.bodies for a in ATTRS["body"]]
     for j in graph.joints:
         if j.type in ("hinge", "slide"):
-            attrs = ATTRS["joint"] if j.range is not None else ATTRS["joint"][:-1]
-            addresses += [f"joint/{j.name}/{a}" for a in attrs]
+            jattrs = ATTRS["joint"] if j.range is not None else ATTRS["joint"][:-1]
+            addresses += [f"joint/{j.name}/{a}" for a in jattrs]
     for b in graph.bodies:
         addresses += [f"geom/{g}/friction" for g in b.geoms if g and b.is_foot]
     for j in graph.actuated_joints:
         a = j.actuator
         assert a is not None
-        attrs = [x for x in ATTRS["actuator"] if a.kind != "motor" or x not in ("kp", "kd")]
+        attrs: list[str] = [x for x in ATTRS["actuator"] if a.kind != "motor" or x not in ("kp", "kd")]
         if a.kind != "dcmotor" and a.torque_limit_nm <= 0:
             attrs.remove("torque_limit")
         if max(a.max_delay_s, a.delay_s) <= 0:

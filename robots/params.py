@@ -140,6 +140,7 @@ def _put(arr: np.ndarray, sel: np.ndarray, w: FieldWrite, v: np.ndarray) -> None
     if arr.ndim == 1:
         arr = arr[:, None]
     if w.rows is None:
+        assert w.cols is not None  # option fields always name their components
         arr[np.ix_(sel, w.cols)] = v[:, 0]
     elif w.cols is None:
         arr[np.ix_(sel, w.rows)] = v[:, :, 0]

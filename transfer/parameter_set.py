@@ -36,7 +36,7 @@ class Value:
     def parse(raw: Any, address: str) -> Value:
         if isinstance(raw, str):
             text = raw.strip()
-            mode = {"*": "scale", "x": "scale", "+": "offset", "-": "offset"}.get(text[:1], "abs")
+            mode: str | None = {"*": "scale", "x": "scale", "+": "offset", "-": "offset"}.get(text[:1], "abs")
             body = text[1:] if text[:1] in "*x+" else text
             try:
                 number = float(body)
@@ -47,6 +47,7 @@ class Value:
                     f"{address}: value {raw!r} is not a number, '*scale' or '+offset' "
                     "(e.g. 3.5, '*1.2', '+0.01')"
                 )
+            assert mode is not None
             value = Value(mode, np.asarray(number))
         else:
             try:

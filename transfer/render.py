@@ -22,7 +22,7 @@ def render_video(sim, controller, duration_s: float, path: Path, fps: int = 30) 
         return False
     sim.reset()
     every = max(1, int(round(1.0 / (fps * sim.dt))))
-    frames = []
+    frames: list = []
     cam = mujoco.MjvCamera()
     cam.type = mujoco.mjtCamera.mjCAMERA_TRACKING
     cam.trackbodyid = 1

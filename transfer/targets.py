@@ -116,8 +116,8 @@ class Target:
 
     @staticmethod
     def from_config(cfg: DictConfig | dict) -> Target:
-        raw = OmegaConf.to_container(cfg, resolve=True) if isinstance(cfg, DictConfig) else dict(cfg)
-        assert isinstance(raw, dict)
+        raw: dict[str, Any] = (OmegaConf.to_container(cfg, resolve=True) if isinstance(cfg, DictConfig)  # type: ignore[assignment]
+                               else dict(cfg))
         where = f"target {raw.get('name', '?')}"
         check_keys(raw, _TARGET_KEYS, where)
         shared_set = dict(raw.get("set") or {})

@@ -74,7 +74,7 @@ def hydra_app(config_name: str) -> Callable[[App], Callable[[], None]]:
     return decorate
 
 
-def _fail(out: Path, message: str, mode: RunMode) -> None:
+def _fail(out: Path, message: str, mode: RunMode | None) -> None:
     (out / "error.txt").write_text(message + "\n")
     print(f"s2r: error: {message}", file=sys.stderr)
     if mode != RunMode.MULTIRUN:
@@ -107,7 +107,17 @@ def parameter_set(cfg: DictConfig):
         return ParameterSet()
     if not isinstance(raw, DictConfig):
         raise UserError(f"set={raw!r} is not a dict; write set={{body/trunk/mass:3.5}}")
-    return ParameterSet.from_dict(OmegaConf.to_container(raw, resolve=True), name="set")
+    return ParameterSet.from_dict(to_dict(raw), name="set")
+
+
+def to_dict(node) -> dict[str, Any]:
+    """A DictConfig as a plain dict (resolved); {} for None."""
+    if node is None:
+        return {}
+    out = OmegaConf.to_container(node, resolve=True)
+    if not isinstance(out, dict):
+        raise UserError(f"expected a mapping, got {out!r}")
+    return {str(k): v for k, v in out.items()}
 
 
 def terrain_spec(cfg: DictConfig):

@@ -47,7 +47,7 @@ def main(cfg: DictConfig, out: Path) -> dict:
     log.info("trotting over %d boards for %.0f s", len(boards), cfg.duration_s)
     ep = run_episode(sim, controller, float(cfg.duration_s))
     m = summarize(ep, sim.ground_height(ep.base_pos[..., 0], ep.base_pos[..., 1]))
-    rows = []
+    rows: list[dict] = []
     print(f"{graph.name}, trot, {cfg.duration_s:g} s per board, obstacles {cfg.height_cm:g} cm, seed {cfg.seed}")
     print(f"{'board':10s} {'speed cm/s':>11s} {'distance m':>11s} {'fell':>5s} {'time to fall s':>15s}")
     for i, b in enumerate(boards):
@@ -57,7 +57,7 @@ def main(cfg: DictConfig, out: Path) -> dict:
         rows.append(row)
         ttf = "-" if row["time_to_fall_s"] is None else f"{row['time_to_fall_s']:.1f}"
         print(f"{b.kind:10s} {row['speed_cm_s']:11.2f} {row['distance_m']:11.2f} {row['falls']:5d} {ttf:>15s}")
-    falls = sum(r["falls"] for r in rows)
+    falls = sum(int(r["falls"]) for r in rows)
     print(f"mean speed {np.mean([r['speed_cm_s'] for r in rows]):.2f} cm/s, falls {falls}/{len(rows)} boards")
     plot_boards(rows, out / "boards.png")
     tour = {"rows": rows, "falls": falls, "speed_cm_s": float(np.mean([r["speed_cm_s"] for r in rows]))}

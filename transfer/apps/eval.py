@@ -22,10 +22,10 @@ from pathlib import Path
 
 import hydra
 import numpy as np
-from omegaconf import DictConfig, OmegaConf
+from omegaconf import DictConfig
 
 from robots.graph import load_robot
-from transfer.apps.common import hydra_app
+from transfer.apps.common import hydra_app, to_dict
 from transfer.evaluate import evaluate
 from transfer.report import format_table, write_report
 from transfer.targets import Target
@@ -34,7 +34,7 @@ log = logging.getLogger(__name__)
 
 
 def policy_methods(cfg: DictConfig) -> dict[str, Path]:
-    runs = {str(k): Path(v) for k, v in (OmegaConf.to_container(cfg.runs) or {}).items()} if cfg.runs else {}
+    runs = {k: Path(v) for k, v in to_dict(cfg.runs).items()}
     if cfg.run:
         info = json.loads((Path(cfg.run) / "policy.json").read_text()) if (Path(cfg.run) / "policy.json").is_file() else {}
         dr = info.get("dr", "dr")

@@ -37,7 +37,7 @@ def main(cfg: DictConfig, out: Path) -> dict:
     dr = build_dr(cfg.dr, model=nominal)
     members = []
     print(f"target {target.name} ({graph.name}): {len(target.members)} members, {target.duration_s:g} s episodes")
-    for member, model in zip(target.members, member_models(graph, target)):
+    for member, model in zip(target.members, member_models(graph, target), strict=True):
         values = {}
         for address in member.values:
             p = resolve(address, nominal)
@@ -56,13 +56,13 @@ def main(cfg: DictConfig, out: Path) -> dict:
         print(f"  TV {tv:5.2f}  {address}")
     print(f"  joint TV between {cov.tv_bounds[0]:.2f} and {cov.tv_bounds[1]:.2f} (max and sum of the per-Param TVs)")
     print(f"outside the training support: {len(cov.outside)} value(s)")
-    for member, address, element, value, (lo, hi) in cov.outside[:20]:
-        print(f"  {member:18s} {address} [{element}] = {value:.4g} not in [{lo:.4g}, {hi:.4g}]")
+    for who, address, element, value, (lo, hi) in cov.outside[:20]:
+        print(f"  {who:18s} {address} [{element}] = {value:.4g} not in [{lo:.4g}, {hi:.4g}]")
     if len(cov.outside) > 20:
         print(f"  ... and {len(cov.outside) - 20} more (results.json)")
     print(f"never randomized by this DR: {len(cov.not_randomized)}")
-    for member, what in cov.not_randomized[:20]:
-        print(f"  {member:18s} {what}")
+    for who, what in cov.not_randomized[:20]:
+        print(f"  {who:18s} {what}")
     return {
         "target": target.name, "robot": graph.name, "dr": cfg.dr_name, "members": members,
         "coverage": {

@@ -39,7 +39,7 @@ class TrotPrior:
 
     def ctrl(self, time_s: np.ndarray, qpos: np.ndarray, command: np.ndarray) -> np.ndarray:
         scale = np.clip(command[:, 0] / self.nominal_speed_m_s, 0.0, 2.0)
-        return self.trot(time_s, qpos, None, stride_scale=scale)
+        return self.trot(time_s, qpos, np.zeros(0), stride_scale=scale)
 
     def phase_obs(self, time_s: np.ndarray) -> np.ndarray:
         phase = 2 * np.pi * np.asarray(time_s) / self.trot.gait.period_s
