@@ -37,15 +37,9 @@ class Coverage:
 
 def member_models(graph: BodyGraph, target: Target) -> list[mujoco.MjModel]:
     """Each member's compiled model with its Params written in (as the Sim would)."""
-    models = []
-    for member in target.members:
-        variant = member.robot_variant(graph)
-        model = compile_world(variant, member.terrain)
-        for param, values in member.pset.resolved(model):
-            param.write_model(model, values)
-        mujoco.mj_setConst(model, mujoco.MjData(model))
-        models.append(model)
-    return models
+    from transfer.evaluate import member_model
+
+    return [member_model(member.robot_variant(graph), member) for member in target.members]
 
 
 def coverage(graph: BodyGraph, target: Target, dr) -> Coverage:

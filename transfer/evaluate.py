@@ -3,9 +3,9 @@
     rows = evaluate(graph, target, make_controller, method="trot", episodes=20, seed=0)
     # one dict per episode: robot, target, member, method, episode, success, speed_cm_s, ...
 
-Each member runs as one Sim of `episodes` environments on the member's board, with the
-member's Params and actuator overrides, and a seeded initial-state perturbation per
-episode. An episode succeeds when the robot does not fall and crosses the board (or
+All members of one robot variant (the same actuator overrides) run in one Sim, each
+environment on its member's model (board and Params compiled in, `Sim(models=...)`), with
+a seeded initial-state perturbation per episode. An episode succeeds when the robot does not fall and crosses the board (or
 makes `target.success_distance_m` of forward progress) within `target.duration_s`. The return
 is the velocity-tracking return of the walking task, ∫ exp(−(vx − v_cmd)²/σ²) dt with
 σ = 5 cm/s, until the fall. Rows go to `transfer.report` for intervals and tests.
@@ -21,9 +21,10 @@ import mujoco
 import numpy as np
 
 from robots.graph import BodyGraph
-from transfer.episodes import Controller, run_episode, summarize
+from transfer.episodes import Controller, EpisodeLog, run_episode, summarize
 from transfer.sim import Sim
 from transfer.targets import Target, perturb_initial_state
+from transfer.terrain import compile_world
 
 log = logging.getLogger(__name__)
 
@@ -43,33 +44,62 @@ def evaluate(
     """Per-episode rows of method on every member of target (see module docstring)."""
     target.check_robot(graph.name)
     rows: list[dict] = []
-    for k, member in enumerate(target.members):
+    groups: dict[str, list[int]] = {}
+    for k, member in enumerate(target.members):  # members of one robot variant share a Sim
+        groups.setdefault(repr(sorted(member.actuators.items())), []).append(k)
+    done = 0
+    for ks in groups.values():
         start = time.perf_counter()
-        variant = member.robot_variant(graph)
-        sim = Sim(variant, episodes, terrain=member.terrain, nthread=nthread, seed=seed * 1000 + k,
+        variant = target.members[ks[0]].robot_variant(graph)
+        models, boards = [], []
+        for k in ks:
+            member = target.members[k]
+            model = member_model(variant, member)
+            models += [model] * episodes
+            boards += [member.terrain] * episodes
+        sim = Sim(variant, len(models), terrain=boards, models=models, nthread=nthread, seed=seed * 1000 + ks[0],
                   reset_hooks=[perturb_initial_state(target.perturbation)])
-        if member.values:
-            sim.apply(member.pset)
         controller = make_controller(variant, sim.model)
         ep = run_episode(sim, controller, target.duration_s)
-        goal = member.success_distance(target.success_distance_m)
-        m = summarize(ep, sim.ground_height(ep.base_pos[..., 0], ep.base_pos[..., 1]), goal)
-        ret = _tracking_return(ep, target.command_speed_cm_s / 100.0, m)
-        success = m["crossed"]
-        for e in range(episodes):
-            rows.append({
-                "robot": graph.name, "target": target.name, "member": member.name, "method": method,
-                "episode": e, "board": member.board, "height_cm": member.height_cm,
-                "success": bool(success[e]), "speed_cm_s": float(m["speed_cm_s"][e]),
-                "distance_m": float(m["distance_m"][e]), "fell": bool(m["fell"][e]),
-                "time_to_fall_s": None if not m["fell"][e] else float(m["time_to_fall_s"][e]),
-                "tracking_error_cm_s": float(abs(m["speed_cm_s"][e] - target.command_speed_cm_s)),
-                "return": float(ret[e]), "energy_j": float(m["energy_j"][e]),
-            })
-        log.info("[%d/%d] %s %s: success %d/%d, %.2f cm/s, falls %d (%.1f s)", k + 1, len(target.members),
-                 method, member.name, success.sum(), episodes, m["speed_cm_s"].mean(), m["fell"].sum(),
-                 time.perf_counter() - start)
-    return rows
+        ground = sim.ground_height(ep.base_pos[..., 0], ep.base_pos[..., 1])
+        for j, k in enumerate(ks):
+            member = target.members[k]
+            envs = slice(j * episodes, (j + 1) * episodes)
+            sub = EpisodeLog(ep.time_s, ep.base_pos[:, envs], ep.up_z[:, envs], ep.energy_j[:, envs],
+                             ep.fall_height_m, ep.diverged[:, envs])
+            goal = member.success_distance(target.success_distance_m)
+            m = summarize(sub, ground[:, envs], goal)
+            rows += _rows(graph.name, target, member, method, m, _tracking_return(sub, target.command_speed_cm_s / 100.0, m))
+            done += 1
+            log.info("[%d/%d] %s %s: success %d/%d, %.2f cm/s, falls %d", done, len(target.members), method,
+                     member.name, m["crossed"].sum(), episodes, m["speed_cm_s"].mean(), m["fell"].sum())
+        log.info("%s: %d members x %d episodes in %.1f s", method, len(ks), episodes, time.perf_counter() - start)
+    order = {m.name: i for i, m in enumerate(target.members)}
+    return sorted(rows, key=lambda r: (order[r["member"]], r["episode"]))
+
+
+def member_model(variant: BodyGraph, member) -> mujoco.MjModel:
+    """The member's board and Params compiled into one model (as the real robot would be)."""
+    model = compile_world(variant, member.terrain)
+    for param, values in member.pset.resolved(model):
+        param.write_model(model, values)
+    mujoco.mj_setConst(model, mujoco.MjData(model))
+    return model
+
+
+def _rows(robot: str, target: Target, member, method: str, m: dict, ret: np.ndarray) -> list[dict]:
+    out = []
+    for e in range(len(ret)):
+        out.append({
+            "robot": robot, "target": target.name, "member": member.name, "method": method,
+            "episode": e, "board": member.board, "height_cm": member.height_cm,
+            "success": bool(m["crossed"][e]), "speed_cm_s": float(m["speed_cm_s"][e]),
+            "distance_m": float(m["distance_m"][e]), "fell": bool(m["fell"][e]),
+            "time_to_fall_s": None if not m["fell"][e] else float(m["time_to_fall_s"][e]),
+            "tracking_error_cm_s": float(abs(m["speed_cm_s"][e] - target.command_speed_cm_s)),
+            "return": float(ret[e]), "energy_j": float(m["energy_j"][e]),
+        })
+    return out
 
 
 def _tracking_return(ep, v_cmd: float, m: dict) -> np.ndarray:

@@ -140,8 +140,8 @@ class Sim:
         if self._models is None:
             self.batch.set_const(np.asarray(ids))
             return
-        for env in ids:
-            mujoco.mj_setConst(self._models[env], mujoco.MjData(self._models[env]))
+        for env in ids:  # the models share one layout, so one scratch MjData serves all
+            mujoco.mj_setConst(self._models[env], self._scratch)
         self.batch.set_models(self._models)
 
     def reset(self, ids: np.ndarray | None = None) -> None:
@@ -185,9 +185,20 @@ class Sim:
         from transfer.terrain import height_at
 
         out = np.zeros(np.broadcast_shapes(np.shape(x), np.shape(y)))
-        for board, (envs, heights) in self._board_groups.items():
-            out[..., envs] = height_at(heights, board, x[..., envs], y[..., envs])
+        stack = self._board_stack
+        if stack is not None:  # boards of one size: one vectorized lookup for all envs
+            heights, board_of, envs, spec = stack
+            xe, ye = np.broadcast_to(x, out.shape)[..., envs], np.broadcast_to(y, out.shape)[..., envs]
+            out[..., envs] = _height_on_stack(heights, board_of, spec, xe, ye)
+            return out
+        for board, (ids, h) in self._board_groups.items():
+            out[..., ids] = height_at(h, board, np.broadcast_to(x, out.shape)[..., ids],
+                                      np.broadcast_to(y, out.shape)[..., ids])
         return out
+
+    @functools.cached_property
+    def _scratch(self) -> mujoco.MjData:
+        return mujoco.MjData(self.model)
 
     @functools.cached_property
     def _board_groups(self) -> dict:
@@ -199,6 +210,19 @@ class Sim:
             if board is not None and board.kind != "flat":
                 groups.setdefault(board, []).append(env)
         return {b: (np.array(ids), generate(b)) for b, ids in groups.items()}
+
+    @functools.cached_property
+    def _board_stack(self):
+        """(heights (nboards, R, C), board index per env, env ids, a board) if all boards share a grid."""
+        groups = self._board_groups
+        if len(groups) < 2 or len({(b.size_m, b.resolution_m) for b in groups}) != 1:
+            return None
+        boards = list(groups)
+        envs = np.concatenate([groups[b][0] for b in boards])
+        board_of = np.concatenate([np.full(len(groups[b][0]), i) for i, b in enumerate(boards)])
+        order = np.argsort(envs)
+        heights = np.stack([groups[b][1] for b in boards])
+        return heights, board_of[order], envs[order], boards[0]
 
     def nominal_base_pos(self, body: str) -> np.ndarray:
         """World position of body in the nominal keyframe, (3,)."""
@@ -227,3 +251,19 @@ class Sim:
         # every environment owns a copy, so its Params can differ from its neighbours'
         self._models = [m.__copy__() for m in models]
         self.batch.set_models(self._models)
+
+
+def _height_on_stack(heights: np.ndarray, board_of: np.ndarray, spec, x: np.ndarray, y: np.ndarray) -> np.ndarray:
+    """`transfer.terrain.height_at` for many boards of one grid: env e reads board_of[e]."""
+    _, nrow, ncol = heights.shape
+    length, width = spec.size_m
+    u = (x + length / 2) * ((ncol - 1) / length)
+    v = (y + width / 2) * ((nrow - 1) / width)
+    c = np.clip(np.floor(u), 0, ncol - 2).astype(int)
+    r = np.clip(np.floor(v), 0, nrow - 2).astype(int)
+    fu, fv = np.clip(u - c, 0.0, 1.0), np.clip(v - r, 0.0, 1.0)
+    b = np.broadcast_to(board_of, c.shape)
+    h00, h01, h10, h11 = heights[b, r, c], heights[b, r, c + 1], heights[b, r + 1, c], heights[b, r + 1, c + 1]
+    lower = h00 + fu * (h01 - h00) + fv * (h11 - h01)
+    upper = h00 + fv * (h10 - h00) + fu * (h11 - h10)
+    return np.where(fu >= fv, lower, upper)

@@ -115,3 +115,12 @@ obs_noise:             # applied by the policy env, in observation units
   _target_: transfer.dr.ObservationNoise
   std: 0.02
   bias_std: 0.01
+terrain:
+  # board class, difficulty and seed per environment (training seeds 0-99; held-out B
+  # boards use seeds >= 1000); boards are drawn once, when the simulator is built
+  _target_: transfer.dr.TerrainTerm
+  classes: [flat, rough, slope, steps, stairs, gap, barrier, logs, rocks]
+  heights_cm: [0.0, 12.0]
+  seeds: [0, 99]
+  height_step_cm: 1.0
+  size_m: [2.5, 1.0]
