@@ -4,7 +4,10 @@
     result = train(runner, env, graph, task, out, TrainBudget(...), walk=WalkCheck(...))
 
 rsl_rl's `OnPolicyRunner.learn` runs in chunks; after each chunk the policy is evaluated
-on the nominal robot on flat ground and a progress line is printed. rsl_rl's own
+on the nominal robot on flat ground and a progress line is printed. The checkpoint with
+the best nominal success so far (ties: the later one) is kept as `best.pt`, which
+evaluation and export deploy; PPO can degrade late, and the held-out targets are never
+used to choose it. rsl_rl's own
 per-iteration report is redirected to `rsl_rl.log` in the run directory.
 """
 
@@ -77,6 +80,7 @@ def train(runner, env, graph, task, out: Path, budget: TrainBudget, walk: WalkCh
     start_it = runner.current_learning_iteration
     history: list[dict] = []
     time_to_walk = None
+    best_success = -1.0
     t0 = time.perf_counter()
     steps_per_it = runner.cfg["num_steps_per_env"] * env.num_envs
     while runner.current_learning_iteration - start_it < budget.max_iterations:
@@ -97,6 +101,11 @@ def train(runner, env, graph, task, out: Path, budget: TrainBudget, walk: WalkCh
                "steps_per_s": chunk * steps_per_it / chunk_s, "mean_reward": rew, **ev}
         history.append(row)
         walking = ev["success_rate"] >= walk.success_rate
+        if ev["success_rate"] >= best_success:  # ties go to the later, longer-trained policy
+            best_success = ev["success_rate"]
+            with quiet(out):
+                runner.save(str(out / "best.pt"))
+            row["best"] = True
         if time_to_walk is None and walking:
             time_to_walk = wall
         done = max((it - start_it) / budget.max_iterations, wall / budget.time_budget_s)
