@@ -5,6 +5,7 @@ defaults:
   - dr: littledog
   - terrain: flat
   - policy: ppo
+  - adapt: null            # adapt=rma: privileged teacher + adaptation module (configs/adapt/)
   - _self_
 
 num_envs: 512
@@ -16,6 +17,7 @@ eval_duration_s: 20.0
 walk_command: [0.10, 0.0]  # (vx [m/s], yaw rate [rad/s]) of the nominal evaluation
 walk_success_rate: 0.9     # time_to_walk_s: first time nominal success reaches this
 history_len: 0             # >0 adds the `history` observation group (adaptation)
+residual: null             # residual.pt of s2r residual fit: train in MuJoCo + the gated residual
 resume: false              # continue from the latest checkpoint in run_dir
 seed: 0
 nthread: null

@@ -3,6 +3,8 @@
     s2r train robot=littledog task=walk dr=littledog                 # time_budget_s=900
     s2r train run_dir=outputs/train/a resume=true                    # continue a run
     s2r train dr=none terrain=flat max_iterations=300
+    s2r train dr=littledog residual=outputs/residual_fit/x/residual.pt     # MuJoCo + gated Δ
+    s2r train dr=littledog adapt=rma                                 # teacher + student (policies/adapt_train.py)
 
 Trains in chunks of `eval_every` iterations; after each chunk the policy is evaluated on
 the nominal robot on flat ground (`eval_episodes` episodes of `eval_duration_s` at the
@@ -49,11 +51,15 @@ def build_env(cfg: DictConfig, graph, seed: int) -> LocomotionEnv:
     elif terrain is not None:
         boards = terrain
     return LocomotionEnv(graph, task, int(cfg.num_envs), dr=dr, terrain=boards, seed=seed,
-                         nthread=cfg.nthread, history_len=int(cfg.history_len))
+                         nthread=cfg.nthread, history_len=int(cfg.history_len), residual=cfg.get("residual"))
 
 
 def train_run(cfg: DictConfig, out: Path) -> dict:
     """Train as configured (a composed `train` config) into out; the results dict."""
+    if cfg.get("adapt") is not None:
+        from policies.adapt_train import train_adaptive
+
+        return train_adaptive(cfg, out)
     seed = int(cfg.seed)
     torch.manual_seed(seed)
     torch.set_num_threads(int(cfg.torch_threads))

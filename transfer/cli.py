@@ -6,6 +6,8 @@
     s2r dr show robot=littledog dr=wide
     s2r rollout robot=littledog controller=excite target=littledog_b episodes=5 out=target.mcap
     s2r log info target.mcap
+    s2r residual fit robot=littledog logs=[target.mcap]; s2r residual eval model=residual.pt logs=[heldout.mcap]
+    s2r adapt signed_derivative robot=littledog target=littledog_payload
     s2r run -m robot=hopper,littledog      # Hydra multirun
 
 Experiment subcommands take Hydra overrides (`key=value`, `-m`), write their resolved
@@ -38,6 +40,10 @@ APPS: dict[tuple[str, ...], str] = {
     ("experiment", "hopper_dr"): "transfer.apps.hopper_dr",
     ("dr", "show"): "transfer.apps.dr_show",
     ("rollout",): "transfer.apps.rollout",
+    ("residual", "fit"): "transfer.apps.residual_fit",
+    ("residual", "eval"): "transfer.apps.residual_eval",
+    ("adapt", "eval"): "transfer.adapt.study",
+    ("adapt", "signed_derivative"): "transfer.adapt.sd_app",
 }
 # utility subcommands with plain flags -> module whose `main(argv)` runs them
 UTILITIES: dict[str, str] = {
@@ -57,8 +63,12 @@ commands:
   eval                         a controller on every member of a held-out target
   rollout                      record a controller or excitation under a target to MCAP
   log info FILE                a rollout log: robot, episodes, signals, rates, recovery
+  residual fit logs=[...]      learn a gated residual dynamics model from target logs
+  residual eval model=... logs=[...]   nominal / identified / sim + residual on held-out logs
   report DIR                   one per-body report over every run under DIR
   target show NAME dr=...      a held-out target's values and its coverage by a DR
+  adapt eval run=DIR ...       adaptive vs dr vs oracle vs none on held-out targets; estimator checks
+  adapt signed_derivative      LittleDog's signed-derivative policy search on a maneuver (target=...)
 """
 
 

@@ -13,6 +13,13 @@ Observation groups (`num_envs` rows each):
   to the base's ground, and the command.
 - `history` (if `history_len` > 0): the last `history_len` policy observations,
   oldest first, flattened; for adaptation modules.
+- `privileged` (if the DR randomizes Params): the compact privileged vector of
+  `transfer.adapt.privileged`, one normalized number per DR'd kind of Param (trunk mass,
+  friction, kp, ...), for a teacher's encoder (`policies.adapt_models`).
+
+`residual=PATH` (a model of `s2r residual fit`) adds its gated torque to every control
+step (`transfer.residual.hook`): the policy trains in MuJoCo + Δ. Without it the
+simulation is unchanged.
 
 rsl_rl's runner never calls reset(): finished environments are reset inside step().
 Time-outs are in `extras["time_outs"]`, episode statistics (reward terms, tracking
@@ -30,6 +37,7 @@ from rsl_rl.env import VecEnv
 from tensordict import TensorDict
 
 from robots.graph import BodyGraph
+from transfer.adapt.privileged import PrivilegedParams
 from transfer.sim import Sim
 from transfer.tasks.walk import WalkLayout, WalkTask, proprio
 
@@ -40,7 +48,8 @@ class LocomotionEnv(VecEnv):
     """num_envs walking environments of one robot under a DR (see module docstring)."""
 
     def __init__(self, graph: BodyGraph, task: WalkTask, num_envs: int, dr=None, terrain=None,
-                 seed: int = 0, nthread: int | None = None, history_len: int = 0, device: str = "cpu"):
+                 seed: int = 0, nthread: int | None = None, history_len: int = 0, device: str = "cpu",
+                 residual: str | None = None):
         self.graph, self.task, self.dr = graph, task, dr
         self.num_envs = int(num_envs)
         self.device = device
@@ -48,6 +57,10 @@ class LocomotionEnv(VecEnv):
         self.rng = np.random.default_rng(seed + 7919)
         hooks = dr.reset_hooks() if dr is not None else ()
         steps = dr.step_hooks() if dr is not None else ()
+        if residual is not None:  # MuJoCo + Δ: the gated residual torque, after the DR's own hooks
+            from transfer.residual.hook import residual_hook
+
+            steps = (*steps, residual_hook(residual))
         self.sim = Sim(graph, self.num_envs, terrain=terrain, nthread=nthread, seed=seed,
                        reset_hooks=hooks, step_hooks=steps)
         self.has_terrain = terrain is not None
@@ -69,6 +82,8 @@ class LocomotionEnv(VecEnv):
         self._priv_nominal = {k: t.param for k, t in self._priv_params.items()}
         width = sum(self.sim.param(a).nominal(self.sim.model).size for a in self._priv_nominal.values())
         self.params_obs = np.zeros((self.num_envs, width))
+        self.privileged = PrivilegedParams.from_dr(dr, self.sim.model) if dr is not None else PrivilegedParams(())
+        self.privileged_obs = np.zeros((self.num_envs, self.privileged.width))
         self.history_len = int(history_len)
         self._geom_xpos = self.sim.batch.bind("geom_xpos")
         self._force = self.sim.batch.bind("actuator_force")
@@ -135,7 +150,10 @@ class LocomotionEnv(VecEnv):
         noisy = self.noise.apply(clean, self.rng) if self.noise is not None else clean
         feet = self._foot_heights() - ground[:, None] if self.has_terrain else np.zeros_like(self.air_time)
         critic = np.concatenate([clean, p.lin_vel, self.params_obs, feet, p.height[:, None]], axis=1)
-        return {"policy": noisy, "critic": critic}
+        out = {"policy": noisy, "critic": critic}
+        if self.privileged.width:
+            out["privileged"] = self.privileged_obs.copy()
+        return out
 
     def _tensordict(self, obs: dict[str, np.ndarray]) -> TensorDict:
         data = {k: torch.as_tensor(v, dtype=torch.float32) for k, v in obs.items()}
@@ -157,6 +175,8 @@ class LocomotionEnv(VecEnv):
             cols = [(self.sim.read(a, ids) / np.where(self.sim.nominal(a) == 0, 1.0, self.sim.nominal(a))[None] - 1.0)
                     .reshape(len(ids), -1) for a in self._priv_nominal.values()]
             self.params_obs[ids] = np.concatenate(cols, axis=1)
+        if self.privileged.width:
+            self.privileged_obs[ids] = self.privileged.observe(self.sim, ids)
 
     def _obs_width(self) -> int:
         return 3 + 3 + 2 + 3 * self.num_actions + (0 if self.prior is None else 2)

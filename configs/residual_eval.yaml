@@ -1,0 +1,23 @@
+# s2r residual eval: nominal, identified and sim + residual on held-out target logs (transfer/apps/residual_eval.py)
+defaults:
+  - robot: littledog
+  - _self_
+
+model: null            # residual.pt of s2r residual fit (null: only the simulators without residual)
+logs: ???              # held-out target logs, not used for fitting
+identified: null       # identified.yaml of s2r sysid: adds the identified simulator
+horizon_s: 1.0         # open-loop window [s] (>= 1: the headline is at 1 s)
+stride_s: 0.25         # a window starts every stride_s of every episode
+contact_window: 2      # control steps either side of a touchdown / liftoff
+plots: true
+nthread: 1
+torch_threads: 1
+
+hydra:
+  run:
+    dir: outputs/residual_eval/${now:%Y-%m-%d_%H-%M-%S}
+  sweep:
+    dir: multirun/residual_eval/${now:%Y-%m-%d_%H-%M-%S}
+    subdir: ${hydra.job.num}_${hydra.job.override_dirname}
+  job:
+    chdir: false
