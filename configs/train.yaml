@@ -21,7 +21,7 @@ residual: null             # residual.pt of s2r residual fit: train in MuJoCo + 
 resume: false              # continue from the latest checkpoint in run_dir
 seed: 0
 nthread: null
-torch_threads: 2
+torch_threads: 1          # 1: torch's OpenMP threads would spin against the physics threads
 dr_name: ${hydra:runtime.choices.dr}
 run_dir: outputs/train/${now:%Y-%m-%d_%H-%M-%S}
 
