@@ -12,6 +12,7 @@ duration_s: 20.0     # of the tour
 episodes: 10         # per member of the held-out target
 train_budget_s: 180  # the short DR training run [s]; 0 skips it
 train_dr: littledog
+residual: true       # fit and score a residual on target logs (about 2 minutes)
 train_overrides: [num_envs=256, eval_every=20, eval_episodes=10]
 nthread: null
 

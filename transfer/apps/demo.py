@@ -10,6 +10,9 @@
 3. The held-out evaluation: the trot and the trained policy on every member of `target`
    (littledog_b: unseen B boards at the LittleDog evaluation heights on a perturbed
    robot), `episodes` each, in one per-board table with 95% intervals; `report.md`.
+4. Residual dynamics: target logs under a DC-motor torque–speed line plus joint friction
+   (no Param models it), a gated residual fitted on them, and its one-step and 1 s
+   open-loop error against the nominal simulator on held-out logs.
 `results.json` holds the tour's `tour` rows and the evaluation's `rows`.
 """
 
@@ -77,7 +80,15 @@ def main(cfg: DictConfig, out: Path) -> dict:
     report = write_report(episodes, out / "heldout", f"{graph.name} on {target.name}", np.random.default_rng(0))
     print(format_table(report["rows"]))
     print(f"report in {out / 'heldout' / 'report.md'}")
-    return {"robot": graph.name, "methods": list(methods), "tour": tour, "training": trained, **report}
+    residual = None
+    if cfg.residual:
+        from transfer.residual.demo import residual_demo, summary
+
+        print("\nresidual dynamics: target logs (DC-motor torque-speed line + joint friction), fit, held-out error")
+        residual = residual_demo(out / "residual", nthread=cfg.nthread)
+        print(summary(residual))
+    return {"robot": graph.name, "methods": list(methods), "tour": tour, "training": trained,
+            "residual": residual, **report}
 
 
 def _train(cfg: DictConfig, run_dir: Path) -> dict:
