@@ -44,6 +44,7 @@ APPS: dict[tuple[str, ...], str] = {
     ("residual", "eval"): "transfer.apps.residual_eval",
     ("adapt", "eval"): "transfer.adapt.study",
     ("adapt", "signed_derivative"): "transfer.adapt.sd_app",
+    ("sysid",): "transfer.apps.sysid_app",
 }
 # utility subcommands with plain flags -> module whose `main(argv)` runs them
 UTILITIES: dict[str, str] = {
@@ -67,6 +68,7 @@ commands:
   residual eval model=... logs=[...]   nominal / identified / sim + residual on held-out logs
   report DIR                   one per-body report over every run under DIR
   target show NAME dr=...      a held-out target's values and its coverage by a DR
+  sysid logs=[...] params=[...]  identify Params from logs: values, 95% intervals, flags, a DR around them
   adapt eval run=DIR ...       adaptive vs dr vs oracle vs none on held-out targets; estimator checks
   adapt signed_derivative      LittleDog's signed-derivative policy search on a maneuver (target=...)
 """

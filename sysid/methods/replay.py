@@ -1,0 +1,269 @@
+"""Window replays as a mujoco.sysid residual: our Params in its ParameterDict.
+
+    replay = Replay(problem, nthread=2)
+    pdict = replay.parameters({"body/trunk/mass": 2.0, ...}, free=["body/trunk/mass"])
+    r = replay.residual(pdict)                       # (N,) weighted residual at pdict's values
+    R = replay.residual(pdict, x=columns)            # (N, k): one column per candidate
+    opt, result = mjs.optimize(pdict, replay.residual_fn, optimizer="mujoco", ...)
+
+How mujoco.sysid is used. Each episode is a `ModelSequences` whose sequences are the
+problem's windows: initial state (qpos, qvel, time and the rebuilt control history,
+`sysid.data.initial_state`), the logged commands held over the physics steps of each
+row (so `resample_true=False`: its default linear resampling would smear the
+zero-order-hold set-points), and the logged qpos/qvel as "measured" signals named
+by its state mappings. `build_residual_fn` rolls every window out with
+`mujoco.rollout` (all candidates of a finite-difference Jacobian in one call, on a
+persistent thread pool: `custom_rollout`) through:
+
+- `build_model` (`BuildModelFn`): a copy of the problem's compiled model with every
+  Param written by `robots.params.Param.write_model`, then mj_setConst, instead of
+  mujoco.sysid's MjSpec modifiers: the same code path as DR and targets, so a kp is
+  gainprm and biasprm, a delay is actuator_delay, and no spec recompiles;
+- `modify_residual` (`ModifyResidualFn`): predicted vs logged state at the logged rows,
+  positions in the tangent space (quaternion errors as rotation vectors), divided by
+  the sensor noise std (`problem.noise`).
+
+The Parameters' values are the fitted numbers divided by `FitParam.scale`, so every
+unknown is near 1 and a relative finite-difference step means the same for all
+(`jacobian`: central secants over 1 %, given to mujoco.minimize as its Jacobian);
+`numbers()` converts back. The models mujoco.sysid builds hold the values; nothing in
+the problem is modified.
+"""
+
+from __future__ import annotations
+
+import contextlib
+from collections.abc import Iterator, Mapping, Sequence
+
+import mujoco
+import numpy as np
+from mujoco import rollout
+
+from sysid import data
+from sysid.backend import mujoco_sysid
+from sysid.problem import SysidProblem
+
+_FREE, _BALL = mujoco.mjtJoint.mjJNT_FREE.value, mujoco.mjtJoint.mjJNT_BALL.value
+SECANT = 1e-2
+"""Half-step of the Jacobians, relative to each value (`Replay.jacobian`)."""
+
+
+class Replay:
+    """The problem's windows, ready for mujoco.sysid (see the module docstring)."""
+
+    def __init__(self, problem: SysidProblem, nthread: int = 1):
+        self.mjs = mujoco_sysid()
+        self.problem = problem
+        self.nthread = max(1, int(nthread))
+        model = problem.model
+        qpos_map, qvel_map, _, _ = self.mjs.TimeSeries.compute_all_state_mappings(model)
+        # one mapping object for predicted and measured: mujoco.sysid compares them
+        self.mapping = qpos_map | qvel_map
+        self.error = _TangentError(model)
+        self.sigma = np.concatenate([np.full(model.nv, problem.noise.qpos), np.full(model.nv, problem.noise.qvel)])
+        self.windows = [w for e in range(len(problem.episodes)) for w in problem.windows if w.episode == e]
+        """Windows in the order mujoco.sysid stacks their residuals: episode by episode."""
+        scratch = mujoco.MjData(model)
+        self.logged = [data.initial_state(model, scratch, problem.episodes[w.episode], w.start) for w in self.windows]
+        """Each window's initial state as logged (mjSTATE_FULLPHYSICS)."""
+        self.states = list(self.logged)
+        """Each window's initial state as the fit estimates it (`sysid.methods.shooting`)."""
+        self.basis: list[np.ndarray | None] = [None] * len(self.windows)
+        """Per window, an orthonormal basis of the directions to project out, or None."""
+        self.prior: list[np.ndarray] = [np.zeros(2 * model.nv) for _ in self.windows]
+        """Per window, (estimated - logged initial state) / noise, in velocity coordinates."""
+        self.weight: list[float] = [1.0] * len(self.windows)
+        """Per window, the weight of its residual (robust down-weighting, `shooting`)."""
+        self.smooth_delay = False
+        """Read delayed controls with linear interpolation (a smooth surrogate, `trajectory`)."""
+        self._delayed = np.unique(np.concatenate(
+            [[model.actuator(n).id for n in fp.param.names] for fp in problem.params if fp.param.attr == "delay"] or [[]]
+        )).astype(int)
+        self._data = mujoco.MjData(model)
+        self.rebuild()
+
+    def parameters(self, numbers: Mapping[str, float], free: Sequence[str]):
+        """A mujoco.sysid ParameterDict at numbers, with only `free` addresses unfrozen."""
+        pdict = self.mjs.ParameterDict()
+        for fp in self.problem.params:
+            pdict.add(self.mjs.Parameter(
+                fp.address,
+                nominal=numbers[fp.address] / fp.scale,
+                min_value=fp.lower / fp.scale,
+                max_value=fp.upper / fp.scale,
+                frozen=fp.address not in free,
+            ))
+        return pdict
+
+    def numbers(self, pdict) -> dict[str, float]:
+        """{address: fitted number [Param units, or factor]} of a ParameterDict."""
+        return {fp.address: float(pdict[fp.address].value[0]) * fp.scale for fp in self.problem.params}
+
+    def residual(self, pdict, x: np.ndarray | None = None) -> np.ndarray:
+        """(N,) residual at pdict's values, or (N, k) for k columns x of its free values."""
+        x = pdict.as_vector() if x is None else x
+        with _quiet_absl():
+            residuals, _, _ = self.residual_fn(x, pdict)
+        return np.concatenate(residuals, axis=0)
+
+    def jacobian(self, pdict, x: np.ndarray | None = None, h: float = SECANT) -> np.ndarray:
+        """(N, p) central differences over +-h max(1, |x_i|) of each free scaled value.
+
+        A secant over about 1 % of each value, not a 1e-6 step: with contacts the residual is
+        rough at small scales (a touch-down a physics step earlier), and a Jacobian from a
+        tiny step swings by 10x between step sizes (armature 160 to 5000 in a probe), taking
+        the optimizer's steps and the intervals with it. One-sided at a bound.
+        """
+        x = pdict.as_vector() if x is None else np.asarray(x, float).reshape(-1)
+        lower, upper = pdict.get_bounds()
+        step = h * np.maximum(1.0, np.abs(x))
+        hi, lo = np.minimum(x + step, upper), np.maximum(x - step, lower)
+        p = len(x)
+        up, down = np.repeat(x[:, None], p, axis=1), np.repeat(x[:, None], p, axis=1)
+        up[np.arange(p), np.arange(p)] = hi
+        down[np.arange(p), np.arange(p)] = lo
+        r = self.residual(pdict, np.hstack([up, down]))
+        return (r[:, :p] - r[:, p:]) / (hi - lo)
+
+    def build_model(self, pdict, spec: mujoco.MjSpec | None = None) -> mujoco.MjModel:
+        """mujoco.sysid BuildModelFn: the problem's model with every Param's value written."""
+        model = self.problem.model.__copy__()
+        for fp in self.problem.params:
+            fp.param.write_model(model, fp.values(float(pdict[fp.address].value[0]) * fp.scale))
+        if self.smooth_delay and len(self._delayed):
+            model.actuator_history[self._delayed, 1] = 1  # mjtInterp linear
+        mujoco.mj_setConst(model, self._data)
+        return model
+
+    def modify_residual(self, params, predicted, measured, model, return_pred_all, state=None, **_):
+        """mujoco.sysid ModifyResidualFn: weighted state error at the logged rows.
+
+        Where the window has a basis, its initial-state prior is appended and the
+        initial-state directions projected out (`sysid.methods.shooting`).
+        """
+        w = self._index[id(measured)]
+        pred = self.predicted_rows(state, len(measured.times))
+        res = self.weighted_error(pred, measured.data)
+        basis = self.basis[w]
+        if basis is not None:
+            res = np.concatenate([res, self.prior[w]])
+            res = res - basis @ (basis.T @ res)
+        if self.weight[w] != 1.0:
+            res = res * np.sqrt(self.weight[w])
+        ts = self.mjs.TimeSeries(measured.times, pred, self.mapping)
+        return res, ts, self.mjs.TimeSeries(measured.times, measured.data, self.mapping)
+
+    def predicted_rows(self, state: np.ndarray, rows: int) -> np.ndarray:
+        """(rows, nq + nv) qpos, qvel at the logged rows, from (nstep, nstate) rollout states."""
+        at = self.problem.substeps * np.arange(1, rows + 1) - 1
+        model = self.problem.model
+        return state[at, 1 : 1 + model.nq + model.nv]
+
+    def weighted_error(self, pred: np.ndarray, meas: np.ndarray) -> np.ndarray:
+        """(rows * 2 nv,) (logged - predicted) / noise, positions in velocity coordinates."""
+        nq = self.problem.model.nq
+        err = np.hstack([self.error(pred[:, :nq], meas[:, :nq]), meas[:, nq:] - pred[:, nq:]])
+        return (err / self.sigma).ravel()
+
+    def rebuild(self) -> None:
+        """(Re)make the mujoco.sysid sequences and residual from the current `states`."""
+        problem, model = self.problem, self.problem.model
+        dt = model.opt.timestep
+        self._index: dict[int, int] = {}
+        self.sequences = []
+        for e, ep in enumerate(problem.episodes):
+            mine = [i for i, w in enumerate(self.windows) if w.episode == e]
+            if not mine:
+                continue
+            controls, signals = [], []
+            for i in mine:
+                w = self.windows[i]
+                ctrl = data.physics_ctrl(ep, w, problem.substeps)
+                controls.append(self.mjs.TimeSeries(ep.signals["time"][w.start] + dt * np.arange(len(ctrl)), ctrl))
+                times, qpos, qvel = data.measured(ep, w)
+                signals.append(self.mjs.TimeSeries(times, np.hstack([qpos, qvel]), self.mapping))
+                self._index[id(signals[-1])] = i
+            with _quiet_absl():  # one "missing sensors" warning per window otherwise
+                self.sequences.append(self.mjs.ModelSequences(
+                    f"log{e}", problem.spec, [f"rows{self.windows[i].start}" for i in mine],
+                    [self.states[i] for i in mine], controls, signals, allow_missing_sensors=True,
+                ))
+        self.residual_fn = self.mjs.build_residual_fn(
+            models_sequences=self.sequences,
+            build_model=self.build_model,
+            modify_residual=self.modify_residual,
+            custom_rollout=_rollout,
+            resample_true=False,
+            n_threads=self.nthread,
+        )
+
+
+def _rollout(*, models, datas, control_signal, initial_states, param_dicts, rollout_signal_mapping,
+             rollout_state_mapping, ctrl_mapping):
+    """mujoco.sysid CustomRolloutFn: its own rollout, on a persistent thread pool.
+
+    mujoco.sysid replays one window per call; starting a thread pool for each costs
+    about a fifth of the time, so the pool is kept (`mujoco.rollout`'s persistent_pool).
+    """
+    from mujoco.sysid._src import trajectory as mjs_trajectory
+
+    control, times = mjs_trajectory.timeseries2array(control_signal)
+    states = mjs_trajectory.sequence2array(initial_states)
+    state, sensordata = rollout.rollout(models, datas, states, control, persistent_pool=True)
+    return mjs_trajectory.arrays2traj(models, states, control, times, state, sensordata,
+                                      rollout_signal_mapping, rollout_state_mapping, ctrl_mapping)
+
+
+class _TangentError:
+    """meas - pred for qpos rows, in velocity coordinates: (rows, nq) x 2 -> (rows, nv)."""
+
+    def __init__(self, model: mujoco.MjModel):
+        self.nv = model.nv
+        self.scalar_q, self.scalar_v, self.quats = [], [], []
+        for j in range(model.njnt):
+            q, v, kind = model.jnt_qposadr[j], model.jnt_dofadr[j], model.jnt_type[j]
+            if kind == _FREE:
+                self.scalar_q += [q, q + 1, q + 2]
+                self.scalar_v += [v, v + 1, v + 2]
+                self.quats.append((q + 3, v + 3))
+            elif kind == _BALL:
+                self.quats.append((q, v))
+            else:
+                self.scalar_q.append(q)
+                self.scalar_v.append(v)
+
+    def __call__(self, pred: np.ndarray, meas: np.ndarray) -> np.ndarray:
+        out = np.zeros((len(pred), self.nv))
+        out[:, self.scalar_v] = meas[:, self.scalar_q] - pred[:, self.scalar_q]
+        for q, v in self.quats:
+            out[:, v : v + 3] = rotation_vector(pred[:, q : q + 4], meas[:, q : q + 4])
+        return out
+
+
+def rotation_vector(q_from: np.ndarray, q_to: np.ndarray) -> np.ndarray:
+    """(rows, 3) rotation vectors r with q_to = q_from * exp(r) (local frame), wxyz quats."""
+    w1, v1 = q_from[:, :1], q_from[:, 1:]
+    w2, v2 = q_to[:, :1], q_to[:, 1:]
+    # conj(q_from) * q_to
+    w = w1 * w2 + np.sum(v1 * v2, axis=1, keepdims=True)
+    v = w1 * v2 - w2 * v1 - np.cross(v1, v2)
+    v = np.where(w < 0, -v, v)  # shortest way round
+    s = np.linalg.norm(v, axis=1, keepdims=True)
+    angle = 2 * np.arctan2(s, np.abs(w))
+    return np.where(s > 1e-12, v * (angle / np.maximum(s, 1e-300)), 2 * v)
+
+
+@contextlib.contextmanager
+def _quiet_absl() -> Iterator[None]:
+    """mujoco.sysid logs through absl; keep its per-window warnings out of our output."""
+    try:
+        from absl import logging as absl_logging
+    except ImportError:
+        yield
+        return
+    level = absl_logging.get_verbosity()
+    absl_logging.set_verbosity(absl_logging.ERROR)
+    try:
+        yield
+    finally:
+        absl_logging.set_verbosity(level)

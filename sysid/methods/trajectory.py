@@ -1,0 +1,232 @@
+"""Trajectory matching: the Params whose window replays best match the logs.
+
+    estimate = fit_trajectory(problem, rng, max_iters=30, nthread=2)
+    estimate.params["actuator/.*/kp"].value, .ci, .identifiable
+
+The residual is `sysid.methods.replay`: every window replayed from its logged state
+under the candidate Params, minus the logged qpos/qvel, over the sensor noise, with the
+window's initial-state error marginalized out (`sysid.methods.shooting`). Each fit is
+mujoco.sysid's `optimize` with the "mujoco" backend (`mujoco.minimize.least_squares`:
+Levenberg-Marquardt in box bounds, finite-difference Jacobians whose candidates roll out
+together), inside the prior ranges. In rounds:
+
+0. from the nominal values (or `start`), on `COARSE_WINDOWS` windows: the logged
+   states are held (their errors only projected out) and delays are continuous (the
+   control history read with linear interpolation, a smooth stand-in for MuJoCo's
+   zero-order hold), so that delays, gains and inertia are fitted together: a delay
+   searched alone, at wrong gains, lands steps away and drags the rest with it;
+1. on every window: each window's state takes a Gauss-Newton step towards the data
+   (its prior the logged state), delays snap to whole physics steps (a search of the
+   steps around the continuous value, the other Params profiled out linearly:
+   `sysid.methods.delay`), the other Params refit;
+2. the same again (the states re-linearized at the better values), unless round 1
+   moved nothing by more than 1e-3.
+
+Measured (LittleDog standing, 0.1 rad multisine, 1 mrad / 0.02 rad/s noise, 10 s):
+without the state marginalization, damping and armature come out doubled and kp, mass
++8 %; with round 0's delay searched at nominal gains, 20 % biases; as here, all seven
+Params of the issue within 1 % and inside their intervals.
+
+Before fitting, every Param is perturbed across its range on a few windows: one that
+changes no replayed signal at all (a foot's friction on a robot that touches nothing)
+cannot be informed by these logs, which is a UserError, not a flag. Intervals and flags:
+`sysid.identifiability`, from the Jacobian at the optimum; they describe the noise, so
+a fit that cannot replay the logs to about the noise (rms > `MISFIT`) is warned about.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import dataclasses
+import io
+import logging
+import os
+import time
+from collections.abc import Mapping
+
+import numpy as np
+
+from robots.errors import UserError
+from sysid.backend import mujoco_sysid
+from sysid.estimate import Estimate, ParamEstimate
+from sysid.identifiability import assess
+from sysid.methods import delay, shooting
+from sysid.methods.replay import Replay, _quiet_absl
+from sysid.problem import SysidProblem
+
+log = logging.getLogger(__name__)
+COARSE_WINDOWS = 16
+"""Round 0 (from the nominal values, the longest) fits on this many windows only."""
+MISFIT = 1.3
+"""A fit whose residual rms exceeds this many noise stds gets a warning about its intervals."""
+SEARCH_STEPS = 4
+"""After the joint fit with continuous delays, whole steps are searched this far either side."""
+LM_OPTIONS = {"x_scale": "jac", "mu_factor": 10.0**0.5, "xtol": 1e-5}
+"""mujoco.minimize.least_squares settings: column-scaled steps, so that its regularizer range
+means the same for every problem; a coarser regularizer ladder and step tolerance, so that
+it stops within a few residual evaluations once the steps are below 1e-5 of the values."""
+
+
+def fit_trajectory(
+    problem: SysidProblem,
+    rng: np.random.Generator,
+    max_iters: int = 30,
+    nthread: int | None = None,
+    rel_ci: float = 0.05,
+    start: Mapping[str, float] | None = None,
+    rounds: int = 3,
+) -> Estimate:
+    """Sysid method: fit every Param of the problem by trajectory matching.
+
+    Args:
+        problem: the checked problem (`sysid.problem.build_problem`).
+        rng: picks the windows of the informativeness probe.
+        max_iters: Levenberg-Marquardt iterations per fit.
+        nthread: rollout threads (default: all cores).
+        rel_ci: identifiable if the 95 % half-width is below this fraction of the value.
+        start: starting numbers by address (default: nominal).
+        rounds: alternations of window-state correction and Param fit (`sysid.methods.shooting`).
+
+    Raises:
+        UserError: a Param no replayed signal depends on.
+    """
+    t0 = time.perf_counter()
+    clock = _Clock()
+    nthread = nthread or os.cpu_count() or 1
+    numbers = {fp.address: fp.start for fp in problem.params} | dict(start or {})
+    smooth = [fp.address for fp in problem.params if not delay.is_delay(fp.param.attr)]
+    delays = [a for a in numbers if delay.is_delay(a)]
+    with clock("probe"):
+        check_informative(problem, numbers, rng, nthread)
+    report: dict = {"method": "trajectory", "windows": len(problem.windows), "iterations": 0, "rounds": []}
+    # round 0, on a few windows: logged states held (projected only), delays continuous
+    # (linear interpolation of the control history), everything fitted jointly
+    with clock("round 0"):
+        coarse = Replay(_spread(problem, COARSE_WINDOWS), nthread)
+        coarse.smooth_delay = bool(delays)
+        report["rms_start"] = _rms(coarse.residual(coarse.parameters(numbers, [])))
+        states = shooting.recentre(coarse, numbers, move=False)
+        numbers, report["iterations"] = _least_squares(coarse, numbers, list(numbers), max_iters)
+        report["rounds"].append({**states, "windows": len(coarse.windows), "numbers": dict(numbers)})
+    # then every window: states move, delays snap to whole steps, the rest refits
+    replay = Replay(problem, nthread)
+    profiles: dict = {}
+    for round_ in range(1, max(rounds, 2)):
+        before = dict(numbers)
+        with clock(f"round {round_}"):
+            states = shooting.recentre(replay, numbers, move=True)
+            if delays:
+                numbers, profiles = delay.search(replay, numbers, smooth, around=SEARCH_STEPS)
+            if smooth:
+                numbers, iters = _least_squares(replay, numbers, smooth, max_iters)
+                report["iterations"] += iters
+        report["rounds"].append({**states, "windows": len(replay.windows), "numbers": dict(numbers)})
+        if round_ > 1 and all(abs(numbers[a] - before[a]) <= 1e-3 * max(abs(before[a]), 1e-12) for a in numbers):
+            break
+    with clock("intervals"):
+        if delays:  # the profiles at the final values
+            numbers, profiles = delay.search(replay, numbers, smooth, around=SEARCH_STEPS)
+        params: dict[str, ParamEstimate] = {}
+        r = replay.residual(replay.parameters(numbers, []))
+        if smooth:
+            params.update(_smooth_estimates(problem, replay, numbers, smooth, rel_ci))
+        for address, prof in profiles.items():
+            params[address] = delay.delay_estimate(problem, address, prof, "trajectory")
+    report.update(rms_end=_rms(r), residual_rows=len(r), runtime_s=time.perf_counter() - t0,
+                  data_s=problem.duration_s, seconds=clock.seconds)
+    if report["rms_end"] > MISFIT:
+        log.warning("the fitted model replays the logs to %.2f noise std, not ~1: the intervals cover the "
+                    "noise, not what the model cannot reproduce (contacts made or broken, unmodelled effects)",
+                    report["rms_end"])
+    return Estimate(problem.graph.name, params, report)
+
+
+def _spread(problem: SysidProblem, count: int) -> SysidProblem:
+    """The problem with at most count of its windows, spread evenly."""
+    if len(problem.windows) <= count:
+        return problem
+    pick = np.unique(np.linspace(0, len(problem.windows) - 1, count).round().astype(int))
+    return dataclasses.replace(problem, windows=tuple(problem.windows[i] for i in pick))
+
+
+class _Clock:
+    """Seconds spent per named phase, for the report."""
+
+    def __init__(self) -> None:
+        self.seconds: dict[str, float] = {}
+
+    @contextlib.contextmanager
+    def __call__(self, name: str):
+        t = time.perf_counter()
+        try:
+            yield
+        finally:
+            self.seconds[name] = self.seconds.get(name, 0.0) + time.perf_counter() - t
+
+
+def _least_squares(replay: Replay, numbers: dict[str, float], free: list[str], max_iters: int):
+    mjs = replay.mjs
+    pdict = replay.parameters(numbers, free).move_off_bounds()
+    trace = io.StringIO()
+    with _quiet_absl():
+        opt, _ = mjs.optimize(pdict, replay.residual_fn, optimizer="mujoco", verbose=False, max_iters=max_iters,
+                              jacobian=lambda x, r: replay.jacobian(pdict, x), output=trace, **LM_OPTIONS)
+    lines = [ln for ln in trace.getvalue().splitlines() if ln.strip()]
+    log.debug("least squares:\n%s", "\n".join(lines))
+    iters = sum(1 for ln in lines if ln.startswith("iter:"))
+    return replay.numbers(opt), iters
+
+
+def _smooth_estimates(problem: SysidProblem, replay: Replay, numbers: dict[str, float],
+                      free: list[str], rel_ci: float) -> dict[str, ParamEstimate]:
+    pdict = replay.parameters(numbers, free)
+    x = pdict.as_vector()
+    lower, upper = pdict.get_bounds()
+    r = replay.residual(pdict)
+    jac = replay.jacobian(pdict)
+    lengths = [w.rows * 2 * problem.model.nv + (0 if b is None else b.shape[1]) for w, b in zip(replay.windows, replay.basis)]
+    clusters = np.repeat(np.arange(len(lengths)), lengths)
+    nuisance = sum(0 if b is None else b.shape[1] for b in replay.basis)
+    verdicts = assess(jac, r, x, lower, upper, free, np.ones(len(free)), clusters, rel_ci,
+                      mujoco_sysid().calculate_intervals, nuisance)
+    out = {}
+    for address, v, xi in zip(free, verdicts, x):
+        fp = problem.param(address)
+        value = float(xi * fp.scale)
+        half = float(v.half_width * fp.scale)
+        ci = (max(value - half, fp.lower), min(value + half, fp.upper)) if np.isfinite(half) else (fp.lower, fp.upper)
+        out[address] = ParamEstimate(
+            address=address, value=value, ci=(float(ci[0]), float(ci[1])), identifiable=v.identifiable,
+            shared=fp.shared, nominal=fp.nominal_value, prior=(fp.lower, fp.upper), elements=fp.param.names,
+            method="trajectory", truth=problem.truth(address), note=v.note,
+        )
+    return out
+
+
+def check_informative(problem: SysidProblem, numbers: Mapping[str, float], rng: np.random.Generator,
+                      nthread: int, probe_windows: int = 6) -> None:
+    """UserError for a Param whose every value in its range replays the same signals."""
+    picks = rng.choice(len(problem.windows), size=min(probe_windows, len(problem.windows)), replace=False)
+    sub = dataclasses.replace(problem, windows=tuple(problem.windows[i] for i in sorted(picks)))
+    replay = Replay(sub, nthread)
+    for fp in problem.params:
+        pdict = replay.parameters(numbers, free=[fp.address])
+        probe = np.array([[fp.lower, 0.5 * (fp.lower + fp.upper), fp.upper]]) / fp.scale
+        r = replay.residual(pdict, probe)
+        if np.all(r == r[:, :1]):
+            raise UserError(
+                f"Param {fp.address!r} cannot be informed by these logs: across its range "
+                f"[{fp.lower:g}, {fp.upper:g}] it changes no logged signal "
+                f"({_why(problem, fp)}); drop it from params"
+            )
+
+
+def _why(problem: SysidProblem, fp) -> str:
+    if fp.param.kind in ("geom", "terrain"):
+        return "the geoms it names never touch anything in these logs" if problem.fixed_base else \
+            "the geoms it names never make a contact that depends on it"
+    return "nothing in these logs depends on it"
+
+
+def _rms(r: np.ndarray) -> float:
+    return float(np.sqrt(np.mean(r**2))) if r.size else 0.0
