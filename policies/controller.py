@@ -7,7 +7,10 @@
 The observation is built by the task's own function (`transfer.tasks.walk`), from qpos and
 qvel only, so a trained policy, the trot baseline and any other controller run through
 the same evaluation (`transfer.evaluate`). The controller keeps the last action per
-environment; `reset()` clears it.
+environment; `reset()` clears it. With `history_len` > 0 it also keeps the last
+`history_len` observations and feeds them as the `history` group (adaptive students,
+`policies.adapt_models`), as the training env does: oldest first, the current one last,
+filled with the first observation of an episode. `last_obs` is what the actor saw last.
 """
 
 from __future__ import annotations
@@ -35,7 +38,10 @@ class PolicyController:
     actor: torch.nn.Module
     task: WalkTask
     command: tuple[float, float] = (0.10, 0.0)  # (vx [m/s], yaw rate [rad/s])
+    history_len: int = 0  # > 0: feed the `history` group too
     _last: np.ndarray | None = field(default=None, init=False)
+    _history: np.ndarray | None = field(default=None, init=False)
+    last_obs: TensorDict | None = field(default=None, init=False)
 
     def __post_init__(self) -> None:
         self.layout = WalkLayout.from_model(self.graph, self.model)
@@ -44,17 +50,26 @@ class PolicyController:
 
     def reset(self) -> None:
         self._last = None
+        self._history = None
 
     def __call__(self, time_s: np.ndarray, qpos: np.ndarray, qvel: np.ndarray) -> np.ndarray:
         n = len(qpos)
         if self._last is None or len(self._last) != n or np.all(np.asarray(time_s) <= self.model.opt.timestep * 2):
             self._last = np.zeros((n, self.model.nu))
+            self._history = None
         cmd = np.broadcast_to(np.asarray(self.command, float), (n, 2))
         t = np.broadcast_to(np.asarray(time_s, float), (n,))
         phase = None if self.prior is None else self.prior.phase_obs(t)
         obs = self.task.observe(proprio(self.layout, qpos, qvel), self._last, cmd, phase)
+        groups = {"policy": torch.as_tensor(obs, dtype=torch.float32)}
+        if self.history_len:
+            new = obs[:, None]
+            self._history = (np.repeat(new, self.history_len, axis=1) if self._history is None
+                             else np.concatenate([self._history[:, 1:], new], axis=1))
+            groups["history"] = torch.as_tensor(self._history.reshape(n, -1), dtype=torch.float32)
+        self.last_obs = TensorDict(groups, batch_size=[n])
         with torch.inference_mode():
-            action = self.actor(TensorDict({"policy": torch.as_tensor(obs, dtype=torch.float32)}, batch_size=[n]))
+            action = self.actor(self.last_obs)
         a = np.clip(action.numpy().astype(np.float64), -self.task.action_clip, self.task.action_clip)
         self._last = a
         base = self.layout.nominal_ctrl if self.prior is None else self.prior.ctrl(t, qpos, cmd)
@@ -67,6 +82,12 @@ def latest_checkpoint(run_dir: Path) -> Path:
     if not ckpts:
         raise UserError(f"{run_dir}: no checkpoint (model_*.pt); train first with `s2r train`")
     return ckpts[-1]
+
+
+def deployed_checkpoint(run_dir: Path) -> Path:
+    """best.pt (the best nominal evaluation during training) if there is one, else the latest."""
+    best = Path(run_dir) / "best.pt"
+    return best if best.is_file() else latest_checkpoint(run_dir)
 
 
 def load_actor(run_dir: Path) -> tuple[torch.nn.Module, dict]:
@@ -82,7 +103,8 @@ def load_actor(run_dir: Path) -> tuple[torch.nn.Module, dict]:
     dims = info["obs_dims"]
     obs = TensorDict({k: torch.zeros(1, d) for k, d in dims.items()}, batch_size=[1])
     actor = cls(obs, info["obs_groups"], "actor", info["num_actions"], **kwargs)
-    state = torch.load(latest_checkpoint(run_dir), weights_only=True, map_location="cpu")
-    actor.load_state_dict(state["actor_state_dict"])
+    state = torch.load(deployed_checkpoint(run_dir), weights_only=True, map_location="cpu")
+    # a distilled student (`s2r train adapt=...`) is saved as rsl_rl's student_state_dict
+    actor.load_state_dict(state[info.get("state_key", "actor_state_dict")])
     actor.eval()
     return actor, info

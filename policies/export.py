@@ -19,7 +19,7 @@ from pathlib import Path
 import torch
 from omegaconf import DictConfig
 
-from policies.controller import latest_checkpoint, load_actor
+from policies.controller import deployed_checkpoint, load_actor
 from robots.graph import load_robot
 from robots.params import resolve
 from transfer.apps.common import hydra_app
@@ -56,7 +56,7 @@ def export(run_dir: Path, out: Path) -> dict:
     names = [model.actuator(i).name for i in range(model.nu)]
     task = info["task"]
     meta = {
-        "robot": graph.name, "checkpoint": latest_checkpoint(run_dir).name,
+        "robot": graph.name, "checkpoint": deployed_checkpoint(run_dir).name,
         "joint_order": names,
         "kp": [float(v[0]) for v in resolve("actuator/.*/kp", model).nominal(model)],
         "kd": [float(v[0]) for v in resolve("actuator/.*/kd", model).nominal(model)],

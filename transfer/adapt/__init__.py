@@ -9,9 +9,12 @@
 - `estimates`: running an adaptive policy and reading its online Param estimates;
   calibration (how often the truth lies in the predicted 95 % interval) and the
   adaptation latency after a mid-episode parameter jump.
-- `oracle`: controller factories for the teacher told the true Params of each member.
+- `oracle`: the teacher told the true Params of each target member.
+- `study`: `s2r adapt eval`, the per-body table of adaptive / dr / oracle / none with
+  intervals and tests, and the estimator's calibration and latency.
 - `signed_derivative`: the LittleDog paper's policy search with a sign matrix in place
-  of the Jacobians; `step_climb` is the maneuver it is applied to.
+  of the Jacobians; `step_climb` (and `step_runner`) the maneuver it is applied to,
+  `sd_app` the `s2r adapt signed_derivative` command.
 
 The models (teacher encoder, adaptation module, estimator head) and the phase-2
 algorithm are in `policies/adapt_*.py`, loadable by rsl_rl's `class_name`.

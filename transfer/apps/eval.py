@@ -8,10 +8,11 @@
 Every method runs on the same members and the same seeded episodes, so the per-body
 table compares them directly. Method names: the baseline's (`trot`, `hop`, `stand`), and
 for a policy the key in `runs`, or for `run=DIR` the name of the DR it was trained with
-(`dr` unless it was `none`). Prints the per-board table (success with 95% Wilson
-intervals, speed), writes `report.md`, `episodes.csv`/`episodes.json`, `summary.json`,
-PNG plots and `results.json` (`rows`: one per body × target member × method;
-`pairwise`: tests between methods) into the run directory.
+(`dr` unless it was `none`; `adaptive` for a student of `s2r train adapt=...`). Prints
+the per-board table (success with 95% Wilson intervals, speed), writes `report.md`,
+`episodes.csv`/`episodes.json`, `summary.json`, PNG plots and `results.json` (`rows`:
+one per body × target member × method; `pairwise`: tests between methods) into the run
+directory.
 """
 
 from __future__ import annotations
@@ -38,7 +39,7 @@ def policy_methods(cfg: DictConfig) -> dict[str, Path]:
     if cfg.run:
         info = json.loads((Path(cfg.run) / "policy.json").read_text()) if (Path(cfg.run) / "policy.json").is_file() else {}
         dr = info.get("dr", "dr")
-        runs["none" if dr == "none" else "dr"] = Path(cfg.run)
+        runs["adaptive" if info.get("adapt") else "none" if dr == "none" else "dr"] = Path(cfg.run)
     return runs
 
 
@@ -49,7 +50,8 @@ def policy_factory(run_dir: Path, target: Target):
     actor, info = load_actor(run_dir)
     task = hydra.utils.instantiate(info["task"]) if "_target_" in info["task"] else WalkTask()
     command = (target.command_speed_cm_s / 100.0, 0.0)
-    return lambda graph, model: PolicyController(graph, model, actor, task, command)
+    history_len = int(info.get("history_len", 0))
+    return lambda graph, model: PolicyController(graph, model, actor, task, command, history_len)
 
 
 @hydra_app("eval")

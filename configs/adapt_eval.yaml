@@ -1,0 +1,33 @@
+# s2r adapt eval: adaptive vs DR-only vs oracle vs no DR on held-out targets, with the
+# online estimator's calibration and latency (transfer/adapt/study.py)
+defaults:
+  - robot: littledog
+  - _self_
+
+run: null            # a run of `s2r train adapt=rma`: the student (adaptive), its teacher in run/teacher (oracle)
+dr_run: null         # a DR-only run of `s2r train` (method dr); null leaves it out
+none_run: null       # a run of `s2r train dr=none` (method none); null leaves it out
+targets: [littledog_b, littledog_extrap]   # configs/target/
+episodes: 10         # per member and method
+seed: 0
+nthread: null
+torch_threads: 1
+calibration:
+  at_s: 3.0          # read the estimate this long into each episode [s]
+  duration_s: 3.5
+  dr_episodes: 64    # fresh draws of the run's training DR, flat ground
+  member_episodes: 4 # per target member
+latency:
+  duration_s: 8.0
+  jump_s: 4.0        # the Params jump from nominal at this time [s]
+  episodes: 16
+  jumps:             # name: ParameterSet applied at jump_s
+    payload: {body/trunk/mass: '*1.2'}
+    weak_servos: {actuator/.*/kp: '*0.8'}
+    slippery: {geom/.*/friction: 0.55}
+
+hydra:
+  run:
+    dir: outputs/adapt_eval/${now:%Y-%m-%d_%H-%M-%S}
+  job:
+    chdir: false

@@ -1,0 +1,107 @@
+"""Adaptation: the privileged vector, the teacher and student models, the estimator's checks."""
+
+import numpy as np
+import pytest
+import torch
+from tensordict import TensorDict
+
+from policies.adapt_models import StudentModel, TeacherModel
+from robots.graph import load_robot
+from transfer.adapt import estimates
+from transfer.adapt.privileged import PrivilegedParams
+from transfer.dr import build_dr
+from transfer.env import LocomotionEnv
+from transfer.parameter_set import ParameterSet
+from transfer.sim import Sim
+from transfer.tasks.walk import WalkTask
+
+DR = {
+    "trunk_mass": {"_target_": "transfer.dr.ParamTerm", "param": "body/trunk/mass", "low": 0.8, "high": 1.2},
+    "kp": {"_target_": "transfer.dr.ParamTerm", "param": "actuator/.*/kp", "low": 0.8, "high": 1.2,
+           "per_element": False},
+    "friction": {"_target_": "transfer.dr.ParamTerm", "param": "geom/.*/friction", "low": 0.5, "high": 1.25,
+                 "mode": "absolute", "per_element": False},
+    "link_mass": {"_target_": "transfer.dr.InertiaTerm", "body": ".*_shin", "low": 0.9, "high": 1.1},
+}
+HISTORY = 6
+MLP = {"hidden_dims": [16], "activation": "elu", "obs_normalization": True, "latent_dim": 4, "encoder_dims": [8]}
+SMALL_CONV = {"history_len": HISTORY, "embed_dims": [8], "conv": [[8, 3, 1]]}
+
+
+@pytest.fixture(scope="module")
+def env():
+    return LocomotionEnv(load_robot("littledog"), WalkTask(episode_s=0.5), 6, dr=build_dr(DR), seed=0,
+                         nthread=1, history_len=HISTORY)
+
+
+@pytest.fixture(scope="module")
+def models(env):
+    torch.manual_seed(0)
+    obs = env.get_observations()
+    groups = {"actor": ["policy", "privileged"], "student": ["policy", "history"]}
+    teacher = TeacherModel(obs, groups, "actor", env.num_actions, **MLP,
+                           distribution_cfg={"class_name": "GaussianDistribution", "init_std": 0.5})
+    student = StudentModel(obs, groups, "student", env.num_actions, **MLP, **SMALL_CONV)
+    teacher.update_normalization(obs)
+    student.adopt(teacher)
+    return teacher, student
+
+
+def test_privileged_vector_is_one_number_per_kind_and_matches_a_parameter_set(env):
+    priv = env.privileged
+    assert priv.labels == ["trunk_mass", "kp", "friction", "link_mass"]  # the InertiaTerm counts once
+    u = env.get_observations()["privileged"].numpy()
+    assert u.shape == (6, 4) and np.all(np.abs(u) <= 1 + 1e-6) and np.ptp(u[:, 0]) > 0.05
+    sim = Sim(load_robot("littledog"), 2, nthread=1)
+    pset = ParameterSet.from_dict({"body/trunk/mass": "*1.4", "actuator/.*/kp": "*0.8", "geom/.*/friction": 0.35})
+    sim.apply(pset)
+    want = priv.of_parameter_set(sim.model, pset)
+    assert np.allclose(priv.observe(sim), want[None])
+    assert np.allclose(want[:3], [2.0, -1.0, -1.4])  # beyond the DR: |u| > 1 (extrapolation)
+    assert np.allclose(priv.to_draws(want)[:3], [1.4, 0.8, 0.35])
+    assert PrivilegedParams.from_json(priv.to_json()).labels == priv.labels
+
+
+def test_the_student_sees_no_privileged_input(env, models):
+    teacher, student = models
+    obs = env.get_observations()
+    assert "privileged" not in student.obs_groups and "critic" not in student.obs_groups
+    assert student.obs_groups == ["policy"] and student.context_group == "history"
+    scrambled = obs.clone()
+    scrambled["privileged"] = torch.randn_like(obs["privileged"]) * 10
+    scrambled["critic"] = torch.randn_like(obs["critic"]) * 10
+    with torch.no_grad():
+        assert torch.equal(student(obs), student(scrambled))
+        assert not torch.equal(teacher(obs), teacher(scrambled))  # the teacher does read it
+        only = TensorDict({k: obs[k] for k in ("policy", "history")}, batch_size=[6])
+        assert torch.equal(student(only), student(obs))  # runs without privileged groups at all
+        assert not torch.equal(student(obs), student(TensorDict({**only.to_dict(), "history": only["history"] * 2},
+                                                                batch_size=[6])))
+
+
+def test_the_student_adopts_the_teachers_head_frozen_and_trains_only_its_adaptation_module(env, models):
+    teacher, student = models
+    for name in ("mlp", "encoder", "obs_normalizer"):
+        for a, b in zip(getattr(teacher, name).state_dict().values(), getattr(student, name).state_dict().values()):
+            assert torch.equal(a, b)
+    obs = env.get_observations()
+    z_hat, mu, log_std = student.adapt(obs)
+    (z_hat.square().sum() + mu.square().sum() + log_std.sum()).backward()
+    grads = {n for n, p in student.named_parameters() if p.grad is not None}
+    assert grads and all(n.split(".")[0] in ("embed", "temporal", "latent_head", "param_head") for n in grads)
+    assert not any(p.requires_grad for p in student.mlp.parameters())
+
+
+def test_calibration_counts_truth_inside_the_95_interval_and_settling_finds_the_step():
+    rng = np.random.default_rng(0)
+    n, p = 2000, 3
+    truth = rng.normal(size=(n, p))
+    mean = truth + rng.normal(size=(n, p))  # errors of std 1 ...
+    trace = estimates.EstimateTrace(np.array([1.0]), mean[None], np.ones((1, n, p)), np.zeros((1, n, 2)),
+                                    np.ones((1, n), bool))
+    cal = estimates.calibration(trace, truth, 1.0, ["a", "b", "c"])
+    assert abs(cal["coverage"] - 0.95) < 0.02  # ... and a predicted std of 1: calibrated
+    t = np.arange(0, 4, 0.01)
+    x = np.where(t < 2.0, 0.0, 1.0 - np.exp(-(t - 2.0) / 0.2))[:, None]  # first-order response, tau 0.2 s
+    lat = estimates.settling(np.repeat(x, 3, axis=1), t, 2.0, tolerance=0.2)
+    assert lat["followed"] == 3 and abs(lat["settle_s_median"] - 0.2 * np.log(5)) < 0.03

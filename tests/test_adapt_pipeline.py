@@ -1,0 +1,78 @@
+"""The teacher–student pipeline end to end on a tiny budget: train both phases, deploy, evaluate."""
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from robots.graph import load_robot
+from transfer.evaluate import evaluate
+from transfer.targets import Target
+
+TINY = ["num_envs=8", "policy.num_steps_per_env=8", "eval_episodes=2", "eval_duration_s=0.3", "nthread=1",
+        "torch_threads=1", "policy.actor.hidden_dims=[16]", "policy.critic.hidden_dims=[16]", "max_iterations=1",
+        "eval_every=1", "adapt=rma", "adapt.history_len=6", "adapt.teacher.latent_dim=4",
+        "adapt.teacher.encoder_dims=[8]", "adapt.student.iterations=2", "adapt.student.eval_every=1",
+        "adapt.student.model.embed_dims=[8]", "adapt.student.model.conv=[[8,3,1]]"]
+TARGET = {"name": "tiny", "robot": "littledog", "duration_s": 0.3, "success_distance_m": 0.0,
+          "members": {"heavy": {"set": {"body/trunk/mass": "*1.4"}}}}
+
+
+@pytest.fixture(scope="module")
+def run(tmp_path_factory):
+    out = tmp_path_factory.mktemp("rma")
+    res = subprocess.run([sys.executable, "-m", "transfer.cli", "train", *TINY, f"run_dir={out}"],
+                         capture_output=True, text=True, timeout=300)
+    assert res.returncode == 0, res.stderr[-3000:]
+    assert "phase 1: teacher" in res.stdout and "phase 2: adaptation module" in res.stdout
+    return out
+
+
+def test_train_adapt_runs_both_phases_and_saves_a_deployable_student(run):
+    results = json.loads((run / "results.json").read_text())
+    assert results["adapt"] == "rma" and results["student"]["iterations"] == 2
+    assert np.isfinite(results["student"]["latent_loss"])
+    info = json.loads((run / "policy.json").read_text())
+    assert info["obs_groups"] == {"actor": ["policy", "history"]} and info["history_len"] == 6
+    assert (run / "teacher" / "policy.json").is_file() and list((run / "teacher").glob("model_*.pt"))
+
+    from policies.controller import PolicyController, load_actor
+
+    actor, info = load_actor(run)
+    teacher, _ = load_actor(run / "teacher")
+    for name in ("mlp", "encoder"):  # phase 2 kept the teacher's head
+        for a, b in zip(getattr(actor, name).state_dict().values(), getattr(teacher, name).state_dict().values()):
+            assert np.array_equal(a.numpy(), b.numpy())
+    graph = load_robot("littledog")
+    model = graph.compile()
+    ctrl = PolicyController(graph, model, actor, teacher_task(info), history_len=info["history_len"])
+    qpos = np.repeat(model.key("nominal").qpos[None], 3, axis=0)
+    out = ctrl(np.zeros(3), qpos, np.zeros((3, model.nv)))
+    assert out.shape == (3, model.nu) and np.isfinite(out).all()
+    assert set(ctrl.last_obs.keys()) == {"policy", "history"}  # the deployed student: proprioception only
+
+
+def test_adaptive_and_oracle_evaluate_on_the_same_episodes(run):
+    from transfer.adapt.oracle import Oracle
+    from transfer.adapt.study import pooled_comparison
+    from transfer.apps.eval import policy_factory
+
+    graph = load_robot("littledog")
+    target = Target.from_config(TARGET)
+    member = target.members[0]
+    oracle = Oracle.load(run / "teacher")
+    u = oracle.layout.of_parameter_set(graph.compile(), member.pset)
+    assert u[oracle.layout.labels.index("trunk_mass")] > 1.0  # the oracle is told the heavy trunk
+    rows = evaluate(graph, target, policy_factory(run, target), "adaptive", 2, 0, 1)
+    rows += evaluate(graph, target, oracle.factory(member.pset, (0.1, 0.0)), "oracle", 2, 0, 1)
+    pooled, tests = pooled_comparison(rows, np.random.default_rng(0))
+    assert {p["method"] for p in pooled} == {"adaptive", "oracle"}
+    assert tests[0]["a"] == "adaptive" and tests[0]["b"] == "oracle" and 0 <= tests[0]["success_p"] <= 1
+
+
+def teacher_task(info):
+    import hydra
+
+    return hydra.utils.instantiate(info["task"])

@@ -1,0 +1,112 @@
+"""The online estimator at work: traces, calibration, and latency after a parameter jump.
+
+    trace = estimate_trace(sim, controller, student, duration_s=6.0, jumps={300: pset})
+    cal = calibration(trace, truth, at_s=3.0)        # how often truth ∈ μ ± 1.96 σ
+    lat = settling(trace, component=k, jump_s=3.0)   # time until the estimate settles
+
+`estimate_trace` resets the Sim and steps it under an adaptive `PolicyController`
+(with a history), reading the student's estimator (μ, σ of the privileged vector,
+`StudentModel.estimate`) and latent ẑ from what the actor saw at every control step;
+`jumps` applies ParameterSets mid-episode (`Sim.apply`, no reset), so the history
+changes from one robot to another while the policy runs.
+
+Calibration is checked per episode and Param: the estimate at `at_s` (an episode that
+fell before is left out) against the true privileged vector; 95 % intervals that hold
+the truth in about 95 % of episodes are calibrated, far fewer over-confident, all
+of them for unidentifiable Params whose σ stays at the prior's width.
+
+Settling: per environment, the estimate before the jump (mean over `window_s` before it)
+and after (mean over the last `window_s`); the settling time is the first time after the
+jump from which the estimate stays within `tolerance` of the step it made (20 %: within
+a fifth of |after − before| of the final value). Jumps the estimator does not follow
+(a step under `min_step` in normalized units) have no settling time.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import torch
+
+from transfer.episodes import EpisodeLog, summarize
+from transfer.parameter_set import ParameterSet
+
+Z95 = 1.959964
+
+
+@dataclass(frozen=True)
+class EstimateTrace:
+    """Per control step: time (T,), estimate mean/std (T, n, P), latent (T, n, L), alive (T, n)."""
+
+    time_s: np.ndarray
+    mean: np.ndarray
+    std: np.ndarray
+    latent: np.ndarray
+    alive: np.ndarray
+
+
+def estimate_trace(sim, controller, student, duration_s: float, jumps: dict[int, ParameterSet] | None = None,
+                   ground: bool = False) -> EstimateTrace:
+    """Run controller on sim for duration_s, recording the student's estimates (module docstring)."""
+    jumps = jumps or {}
+    sim.reset()
+    base = sim.model.body(sim.graph.meta.base_body or sim.graph.bodies[0].name).id
+    xpos, xmat = sim.batch.bind("xpos"), sim.batch.bind("xmat")
+    steps = int(round(duration_s / sim.dt))
+    t, mean, std, latent = np.zeros(steps), [], [], []
+    pos, up = np.zeros((steps, sim.num_envs, 3)), np.zeros((steps, sim.num_envs))
+    diverged = np.zeros((steps, sim.num_envs), bool)
+    for k in range(steps):
+        if k in jumps:
+            sim.apply(jumps[k])
+        sim.step(controller(sim.time, sim.qpos, sim.qvel))
+        with torch.inference_mode():
+            z_hat, mu, log_std = student.adapt(controller.last_obs)
+        t[k] = sim.time[0]
+        mean.append(mu.numpy())
+        std.append(log_std.exp().numpy())
+        latent.append(z_hat.numpy())
+        pos[k], up[k], diverged[k] = xpos[:, base], xmat[:, base, 8], sim.diverged
+    meta = sim.graph.meta
+    fall_h = meta.fall_height_m if meta.fall_height_m is not None else 0.5 * meta.base_height_m
+    ep = EpisodeLog(t, pos, up, np.zeros_like(up), fall_h, diverged)
+    gz = sim.ground_height(pos[..., 0], pos[..., 1]) if ground else None
+    m = summarize(ep, gz)
+    fall_step = np.where(m["fell"], np.round(np.nan_to_num(m["time_to_fall_s"]) / sim.dt), steps + 1).astype(int)
+    alive = np.arange(steps)[:, None] < fall_step[None, :]
+    return EstimateTrace(t, np.stack(mean), np.stack(std), np.stack(latent), alive)
+
+
+def calibration(trace: EstimateTrace, truth: np.ndarray, at_s: float, labels: list[str]) -> dict:
+    """Coverage of the 95 % intervals at at_s; truth (n, P) or (P,). Per Param and overall."""
+    k = min(int(np.searchsorted(trace.time_s, at_s)), len(trace.time_s) - 1)
+    keep = trace.alive[k]
+    mu, sd = trace.mean[k][keep], trace.std[k][keep]
+    truth = np.broadcast_to(truth, trace.mean[k].shape)[keep]
+    inside = np.abs(truth - mu) <= Z95 * sd
+    return {
+        "episodes": int(keep.sum()), "at_s": float(trace.time_s[k]),
+        "coverage": float(inside.mean()) if inside.size else None,
+        "per_param": {lab: {"coverage": float(inside[:, i].mean()), "rmse": float(np.sqrt(((truth[:, i] - mu[:, i]) ** 2).mean())),
+                            "mean_std": float(sd[:, i].mean())} for i, lab in enumerate(labels)} if inside.size else {},
+    }
+
+
+def settling(series: np.ndarray, time_s: np.ndarray, jump_s: float, window_s: float = 0.5,
+             tolerance: float = 0.2, min_step: float = 0.05) -> dict:
+    """Settling of series (T, n) or (T, n, D) after a jump at jump_s (module docstring)."""
+    x = series if series.ndim == 3 else series[..., None]
+    dt = float(time_s[1] - time_s[0])
+    j, w = int(np.searchsorted(time_s, jump_s)), max(1, int(round(window_s / dt)))
+    before, after = x[max(0, j - w) : j].mean(0), x[-w:].mean(0)  # (n, D)
+    step = np.linalg.norm(after - before, axis=-1)  # (n,)
+    err = np.linalg.norm(x[j:] - after[None], axis=-1)  # (T - j, n)
+    out = np.full(x.shape[1], np.nan)
+    for e in np.flatnonzero(step >= min_step):
+        outside = np.flatnonzero(err[:, e] > tolerance * step[e])
+        out[e] = 0.0 if not len(outside) else (outside[-1] + 1) * dt
+    settled = out[np.isfinite(out)]
+    return {"step": float(np.mean(step)), "followed": int(len(settled)), "episodes": int(x.shape[1]),
+            "settle_s_median": float(np.median(settled)) if len(settled) else None,
+            "settle_s_p90": float(np.percentile(settled, 90)) if len(settled) else None}

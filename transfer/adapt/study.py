@@ -1,0 +1,244 @@
+"""`s2r adapt eval`: adaptive vs DR-only vs oracle vs no DR on held-out targets, per body.
+
+    s2r adapt eval run=outputs/adapt/rma dr_run=outputs/adapt/dr none_run=outputs/adapt/none
+    s2r adapt eval run=... targets=[littledog_extrap] episodes=20 latency.episodes=32
+
+Methods (the per-body table's names): `adaptive` the student of `s2r train adapt=rma`
+(`run`, proprioception and its history only), `oracle` its teacher told each member's
+true Params (`run/teacher`, `transfer.adapt.oracle`), `dr` a DR-only policy (`dr_run`)
+and `none` a policy trained without DR (`none_run`); a method whose run is not given is
+left out. Every member of every target is evaluated as a one-member target (the oracle
+needs the member's Params), with the same seeded episodes for every method
+(`seed · 1000 + member index`, so the episodes differ from `s2r eval`'s).
+
+Besides the per-member report of `transfer.report` (`<target>/report.md`), a pooled
+comparison per body × target: success (95 % Wilson) and return (95 % bootstrap) per
+method, and Fisher's exact test (success) and a permutation test (return) of adaptive
+against dr and against oracle, episodes of all members pooled.
+
+The online estimator (`calibration`): coverage of its 95 % intervals at
+`calibration.at_s`, on fresh draws of the run's training DR and on every target member.
+Latency (`latency`): from the nominal robot, each jump's ParameterSet is applied at
+`jump_s`; the settling time of the jumped Param's estimate and of the latent ẑ
+(`transfer.adapt.estimates.settling`), over the episodes that did not fall.
+
+results.json: `pooled` (per target and method), `tests`, `calibration`, `latency`, and
+the per-member `rows` and `pairwise` of the reports.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import logging
+from pathlib import Path
+
+import numpy as np
+import torch
+from omegaconf import DictConfig, OmegaConf
+
+from robots.errors import UserError
+from robots.graph import load_robot
+from transfer.adapt import estimates
+from transfer.adapt.oracle import Oracle
+from transfer.apps.common import hydra_app
+from transfer.evaluate import evaluate
+from transfer.parameter_set import ParameterSet
+from transfer.report import format_table, write_report
+from transfer.sim import Sim
+from transfer.stats import bootstrap_mean_interval, compare_means, compare_rates, wilson_interval
+from transfer.targets import Perturbation, Target, perturb_initial_state
+
+log = logging.getLogger(__name__)
+METHODS = ("adaptive", "dr", "oracle", "none")
+
+
+@hydra_app("adapt_eval")
+def main(cfg: DictConfig, out: Path) -> dict:
+    from hydra import compose
+
+    from transfer.apps.eval import policy_factory
+
+    torch.set_num_threads(int(cfg.torch_threads))
+    if not cfg.run:
+        raise UserError("s2r adapt eval needs run=DIR, a run of `s2r train adapt=rma`")
+    run = Path(cfg.run)
+    graph = load_robot(cfg.robot.name)
+    oracle = Oracle.load(run / "teacher")
+    result: dict = {"robot": graph.name, "targets": list(cfg.targets), "episodes": int(cfg.episodes)}
+    rows, pooled, tests = [], [], []
+    rng = np.random.default_rng(int(cfg.seed))
+    for name in cfg.targets:
+        target = Target.from_config(compose(config_name="eval", overrides=[f"robot={graph.name}", f"target={name}"]).target)
+        command = (target.command_speed_cm_s / 100.0, 0.0)
+        runs = {"adaptive": run, "dr": cfg.dr_run, "none": cfg.none_run}
+        policies = {m: policy_factory(Path(r), target) for m, r in runs.items() if r}
+        target_rows = []
+        for k, member in enumerate(target.members):
+            one = dataclasses.replace(target, members=(member,))
+            makers = {**policies, "oracle": oracle.factory(member.pset, command)}
+            for method in METHODS:
+                if method in makers:
+                    target_rows += evaluate(graph, one, makers[method], method, int(cfg.episodes),
+                                            int(cfg.seed) * 1000 + k, cfg.nthread)
+        report = write_report(target_rows, out / name, f"{graph.name} on {name}: adaptation", rng)
+        print(format_table(report["rows"]))
+        rows += target_rows
+        p, t = pooled_comparison(target_rows, rng)
+        pooled += p
+        tests += t
+        print(format_pooled(p, t))
+    result.update(pooled=pooled, tests=tests)
+    result["calibration"] = _calibration(cfg, graph, run, out)
+    result["latency"] = _latency(cfg, graph, run)
+    (out / "adaptation.md").write_text(format_pooled(pooled, tests) + "\n\n" + format_estimator(result) + "\n")
+    print(format_estimator(result))
+    return result
+
+
+def pooled_comparison(rows: list[dict], rng: np.random.Generator) -> tuple[list[dict], list[dict]]:
+    """Per robot × target × method: success and return with intervals; adaptive vs dr / oracle tests."""
+    pooled, tests = [], []
+    groups: dict[tuple, list[dict]] = {}
+    for r in rows:
+        groups.setdefault((r["robot"], r["target"], r["method"]), []).append(r)
+    for (robot, target, method), g in groups.items():
+        s = sum(bool(r["success"]) for r in g)
+        ret = np.array([r["return"] for r in g], float)
+        pooled.append({"robot": robot, "target": target, "method": method, "episodes": len(g), "successes": s,
+                       "success_rate": s / len(g), "success_ci": list(wilson_interval(s, len(g))),
+                       "return": float(ret.mean()), "return_ci": list(bootstrap_mean_interval(ret, rng))})
+    for (robot, target, method), g in groups.items():
+        if method == "adaptive":
+            continue
+        a = groups.get((robot, target, "adaptive"))
+        if a is None:
+            continue
+        sa, sb = (sum(bool(r["success"]) for r in x) for x in (a, g))
+        ra, rb = (np.array([r["return"] for r in x], float) for x in (a, g))
+        tests.append({"robot": robot, "target": target, "a": "adaptive", "b": method,
+                      "success_a": sa / len(a), "success_b": sb / len(g), "success_diff_points": 100 * (sa / len(a) - sb / len(g)),
+                      "success_p": compare_rates(sa, len(a), sb, len(g)), "return_a": float(ra.mean()),
+                      "return_b": float(rb.mean()), "return_p": compare_means(ra, rb, rng)})
+    return pooled, tests
+
+
+def format_pooled(pooled: list[dict], tests: list[dict]) -> str:
+    lines = []
+    for key in dict.fromkeys((p["robot"], p["target"]) for p in pooled):
+        lines.append(f"{key[0]} / {key[1]}: pooled over members   success % [95% Wilson]   return s [95% bootstrap]")
+        for p in (p for p in pooled if (p["robot"], p["target"]) == key):
+            lo, hi = p["success_ci"]
+            rlo, rhi = p["return_ci"]
+            lines.append(f"  {p['method']:9s} {p['episodes']:4d} ep  {100 * p['success_rate']:5.1f}% [{100 * lo:.0f}–{100 * hi:.0f}]"
+                         f"   {p['return']:6.2f} [{rlo:.2f}–{rhi:.2f}]")
+        for t in (t for t in tests if (t["robot"], t["target"]) == key):
+            lines.append(f"  adaptive vs {t['b']:8s} success {100 * t['success_a']:.1f}% vs {100 * t['success_b']:.1f}% "
+                         f"({t['success_diff_points']:+.1f} points, Fisher p={t['success_p']:.3g})   return "
+                         f"{t['return_a']:.2f} vs {t['return_b']:.2f} (permutation p={t['return_p']:.3g})")
+    return "\n".join(lines)
+
+
+def format_estimator(result: dict) -> str:
+    lines = ["online estimator: coverage of the 95 % intervals (episodes)"]
+    for source, c in result["calibration"].items():
+        per = "  ".join(f"{k} {100 * v['coverage']:.0f}%" for k, v in c["per_param"].items())
+        cov = "-" if c["coverage"] is None else f"{100 * c['coverage']:.1f}%"
+        lines.append(f"  {source:22s} {cov:>6s} ({c['episodes']} ep)   {per}")
+    lines.append("adaptation latency after a mid-episode jump (median settling time of the estimate / of ẑ)")
+    for name, lat in result["latency"].items():
+        if "error" in lat:
+            lines.append(f"  {name:12s} {lat['param']:14s} {lat['error']}")
+            continue
+        e, z = lat["estimate"], lat["latent"]
+        lines.append(f"  {name:12s} {lat['param']:14s} truth step {lat['truth_step']:+.2f}, estimate step "
+                     f"{lat['estimate_step']:+.2f}: {_s(e['settle_s_median'])} ({e['followed']}/{e['episodes']} followed)"
+                     f" / ẑ {_s(z['settle_s_median'])}")
+    return "\n".join(lines)
+
+
+def _s(v) -> str:
+    return "-" if v is None else f"{v:.2f} s"
+
+
+def _student(run: Path):
+    from policies.controller import PolicyController, load_actor
+    from transfer.adapt.oracle import _task
+
+    actor, info = load_actor(run)
+    return actor, info, lambda g, m, cmd: PolicyController(g, m, actor, _task(info), cmd, int(info["history_len"]))
+
+
+def _calibration(cfg: DictConfig, graph, run: Path, out: Path) -> dict:
+    from hydra import compose
+
+    from transfer.adapt.privileged import PrivilegedParams
+    from transfer.dr import build_dr
+
+    actor, info, make = _student(run)
+    layout = PrivilegedParams.from_json(info["privileged"])
+    c = cfg.calibration
+    res = {}
+    dr = build_dr(OmegaConf.load(run / "config.yaml").dr)
+    sim = Sim(graph, int(c.dr_episodes), seed=int(cfg.seed) + 777,
+              reset_hooks=[*dr.reset_hooks(), perturb_initial_state(Perturbation())], step_hooks=dr.step_hooks())
+    trace = estimates.estimate_trace(sim, make(graph, sim.model, (0.10, 0.0)), actor, float(c.duration_s))
+    res["training DR (fresh)"] = estimates.calibration(trace, layout.observe(sim), float(c.at_s), layout.labels)
+    for name in cfg.targets:
+        target = Target.from_config(compose(config_name="eval", overrides=[f"robot={graph.name}", f"target={name}"]).target)
+        cover = []
+        for k, member in enumerate(target.members):
+            variant = member.robot_variant(graph)
+            sim = Sim(variant, int(c.member_episodes), terrain=member.terrain, seed=int(cfg.seed) * 1000 + k,
+                      reset_hooks=[perturb_initial_state(target.perturbation)])
+            if member.values:
+                sim.apply(member.pset)
+            trace = estimates.estimate_trace(sim, make(variant, sim.model, (target.command_speed_cm_s / 100, 0.0)),
+                                             actor, float(c.duration_s), ground=member.terrain is not None)
+            cover.append(estimates.calibration(trace, layout.of_parameter_set(sim.model, member.pset),
+                                               float(c.at_s), layout.labels))
+        res[name] = _merge(cover, layout.labels)
+    (out / "calibration.json").write_text(json.dumps(res, indent=1))
+    return res
+
+
+def _merge(parts: list[dict], labels: list[str]) -> dict:
+    n = sum(p["episodes"] for p in parts)
+    w = [p["episodes"] / max(n, 1) for p in parts]
+    per = {lab: {key: float(sum(wi * p["per_param"][lab][key] for wi, p in zip(w, parts) if p["per_param"]))
+                 for key in ("coverage", "mean_std")} for lab in labels}
+    cov = sum(wi * p["coverage"] for wi, p in zip(w, parts) if p["coverage"] is not None) if n else None
+    return {"episodes": n, "coverage": cov, "per_param": per, "members": parts}
+
+
+def _latency(cfg: DictConfig, graph, run: Path) -> dict:
+    from transfer.adapt.privileged import PrivilegedParams
+
+    actor, info, make = _student(run)
+    layout = PrivilegedParams.from_json(info["privileged"])
+    c = cfg.latency
+    out: dict[str, dict] = {}
+    jumps = OmegaConf.to_container(c.jumps, resolve=True)
+    assert isinstance(jumps, dict)
+    for name, raw in jumps.items():
+        pset = ParameterSet.from_dict(raw, name=str(name))
+        sim = Sim(graph, int(c.episodes), seed=int(cfg.seed) + 4242, reset_hooks=[perturb_initial_state(Perturbation())])
+        before = layout.of_parameter_set(sim.model, ParameterSet())
+        after = layout.of_parameter_set(sim.model, pset)
+        k = int(np.argmax(np.abs(after - before)))
+        jump_step = int(round(float(c.jump_s) / sim.dt))
+        trace = estimates.estimate_trace(sim, make(graph, sim.model, (0.10, 0.0)), actor, float(c.duration_s),
+                                         {jump_step: pset})
+        ok = trace.alive[-1]
+        if not ok.any():
+            out[str(name)] = {"param": layout.labels[k], "error": "every episode fell"}
+            continue
+        est = trace.mean[:, ok, k]
+        w = max(1, int(round(0.5 / sim.dt)))
+        out[str(name)] = {
+            "param": layout.labels[k], "truth_step": float(after[k] - before[k]),
+            "estimate_step": float(est[-w:].mean() - est[jump_step - w : jump_step].mean()),
+            "estimate": estimates.settling(est, trace.time_s, float(c.jump_s)),
+            "latent": estimates.settling(trace.latent[:, ok], trace.time_s, float(c.jump_s)),
+        }
+    return out
