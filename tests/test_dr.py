@@ -218,7 +218,8 @@ def test_observation_noise_statistics():
 
 
 def test_every_shipped_config_runs_on_littledog(dog, dog_model):
-    for path in sorted(CONFIGS.glob("*.yaml")):
+    # from_sysid needs an identified.yaml (sysid_result=...): tests/test_sysid_* cover it
+    for path in sorted(p for p in CONFIGS.glob("*.yaml") if p.name != "from_sysid.yaml"):
         dr = build_dr(OmegaConf.load(path), dog_model)
         sim = _sim(dog, dr.reset_hooks(), n=4, step_hooks=dr.step_hooks())
         for _ in range(20):
