@@ -5,7 +5,7 @@ defaults:
   - target: littledog_payload   # the stand-in for the real robot: its Params, not its boards
   - _self_
 
-member: payload_0.5kg_front     # the target member whose Params are applied; null: the first
+member: null                    # the target member whose Params are applied (name); null: the first
 seed: 0
 max_trials: 100
 maneuver:
