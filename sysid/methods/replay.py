@@ -57,8 +57,11 @@ class Replay:
         self.nthread = max(1, int(nthread))
         model = problem.model
         qpos_map, qvel_map, _, _ = self.mjs.TimeSeries.compute_all_state_mappings(model)
-        # one mapping object for predicted and measured: mujoco.sysid compares them
-        self.mapping = qpos_map | qvel_map
+        # one mapping object for predicted and measured (mujoco.sysid compares them), one
+        # column per entry: its report's SignalReport sizes its subplot grid by entries, not
+        # columns, and fails on a free joint's 7-wide qpos
+        self.mapping = {f"{name}[{k}]" if len(idx) > 1 else name: (kind, np.array([i]))
+                        for name, (kind, idx) in (qpos_map | qvel_map).items() for k, i in enumerate(idx)}
         self.error = _TangentError(model)
         self.sigma = np.concatenate([np.full(model.nv, problem.noise.qpos), np.full(model.nv, problem.noise.qvel)])
         self.windows = [w for e in range(len(problem.episodes)) for w in problem.windows if w.episode == e]
@@ -106,24 +109,33 @@ class Replay:
             residuals, _, _ = self.residual_fn(x, pdict)
         return np.concatenate(residuals, axis=0)
 
-    def jacobian(self, pdict, x: np.ndarray | None = None, h: float = SECANT) -> np.ndarray:
-        """(N, p) central differences over +-h max(1, |x_i|) of each free scaled value.
+    def jacobian(self, pdict, x: np.ndarray | None = None, h: float = SECANT, central: bool = True,
+                 r: np.ndarray | None = None) -> np.ndarray:
+        """(N, p) secants over h max(1, |x_i|) of each free scaled value (central: +-h).
 
         A secant over about 1 % of each value, not a 1e-6 step: with contacts the residual is
         rough at small scales (a touch-down a physics step earlier), and a Jacobian from a
         tiny step swings by 10x between step sizes (armature 160 to 5000 in a probe), taking
-        the optimizer's steps and the intervals with it. One-sided at a bound.
+        the optimizer's steps and the intervals with it. Forward (p rollouts, given the
+        residual r at x) for the optimizer's steps, central (2p) for intervals; one-sided
+        at a bound.
         """
         x = pdict.as_vector() if x is None else np.asarray(x, float).reshape(-1)
         lower, upper = pdict.get_bounds()
         step = h * np.maximum(1.0, np.abs(x))
         hi, lo = np.minimum(x + step, upper), np.maximum(x - step, lower)
         p = len(x)
+        idx = np.arange(p)
         up, down = np.repeat(x[:, None], p, axis=1), np.repeat(x[:, None], p, axis=1)
-        up[np.arange(p), np.arange(p)] = hi
-        down[np.arange(p), np.arange(p)] = lo
-        r = self.residual(pdict, np.hstack([up, down]))
-        return (r[:, :p] - r[:, p:]) / (hi - lo)
+        up[idx, idx], down[idx, idx] = hi, lo
+        if central or r is None:
+            res = self.residual(pdict, np.hstack([up, down]))
+            return (res[:, :p] - res[:, p:]) / (hi - lo)
+        moved = np.where(hi > x, hi, lo)
+        cols = np.repeat(x[:, None], p, axis=1)
+        cols[idx, idx] = moved
+        res = self.residual(pdict, cols)
+        return (res - np.asarray(r).reshape(-1, 1)) / (moved - x)
 
     def build_model(self, pdict, spec: mujoco.MjSpec | None = None) -> mujoco.MjModel:
         """mujoco.sysid BuildModelFn: the problem's model with every Param's value written."""

@@ -74,7 +74,7 @@ def fit_trajectory(
     nthread: int | None = None,
     rel_ci: float = 0.05,
     start: Mapping[str, float] | None = None,
-    rounds: int = 3,
+    rounds: int = 2,
 ) -> Estimate:
     """Sysid method: fit every Param of the problem by trajectory matching.
 
@@ -170,7 +170,8 @@ def _least_squares(replay: Replay, numbers: dict[str, float], free: list[str], m
     trace = io.StringIO()
     with _quiet_absl():
         opt, _ = mjs.optimize(pdict, replay.residual_fn, optimizer="mujoco", verbose=False, max_iters=max_iters,
-                              jacobian=lambda x, r: replay.jacobian(pdict, x), output=trace, **LM_OPTIONS)
+                              jacobian=lambda x, r: replay.jacobian(pdict, x, central=False, r=r),
+                              output=trace, **LM_OPTIONS)
     lines = [ln for ln in trace.getvalue().splitlines() if ln.strip()]
     log.debug("least squares:\n%s", "\n".join(lines))
     iters = sum(1 for ln in lines if ln.startswith("iter:"))
