@@ -20,7 +20,7 @@ Modules, one concept each:
 - `methods/regressor`: Pinocchio joint-torque regressor, base parameters, consistency;
 - `identifiability`: intervals (mujoco.sysid's, clustered by window) and flags;
 - `estimate`: `Estimate`, identified.yaml, `to_dr`; `dr_term`: `dr=from_sysid`;
-- `excitation`, `rig`: multisine logs recorded from a Sim in memory, the hung robot;
+- `record`: Episodes recorded from a Sim in memory (tests, examples);
 - `backend`: the optional engines (the `mujoco[sysid]` extra, Pinocchio); `report`:
   mujoco.sysid's HTML report on a few windows.
 

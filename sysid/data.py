@@ -15,8 +15,8 @@ leaves it). Replaying the exact model from such a state reproduces a noiseless l
 to rounding (1e-15). Windows start late enough for the buffer to be covered by the log.
 
 Which model: a log whose joints include the robot's free joint is of the robot on the
-ground (`graph.world_spec()`); one without it is of the robot hung from its base
-(`sysid.rig.hung_spec`). Columns are mapped to the model's order by the names in
+ground (`graph.world_spec()`); one without it is of the robot hung from its base, as
+`s2r rollout controller.base=fixed` records it (`transfer.excitation.fixed_base`). Columns are mapped to the model's order by the names in
 `meta.joint_names` / `meta.actuator_names` when the log has them.
 
 Mistakes are one-line UserErrors: a log of another robot, missing or misshapen signals,
@@ -35,7 +35,7 @@ import numpy as np
 
 from robots.errors import UserError, did_you_mean
 from robots.graph import BodyGraph
-from sysid.rig import hung_spec
+from transfer.excitation import fixed_base
 from transfer.rollouts import REQUIRED_SIGNALS, Episode
 
 FULLPHYSICS = mujoco.mjtState.mjSTATE_FULLPHYSICS.value
@@ -58,7 +58,7 @@ def model_for(graph: BodyGraph, episodes: Sequence[Episode]) -> tuple[mujoco.MjM
     hung = [bool(free) and _lacks_free_joint(ep, free[0], graph) for ep in episodes]
     if any(hung) and not all(hung):
         raise UserError("some logs are of the robot on the ground and some of it hung (no free joint); fit them separately")
-    spec = hung_spec(graph) if hung and hung[0] else graph.world_spec()
+    spec = fixed_base(graph).world_spec() if hung and hung[0] else graph.world_spec()
     return spec.compile(), spec
 
 

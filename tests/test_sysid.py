@@ -11,12 +11,11 @@ from test_sysid_support import ARM_TRUTH, record_arm, record_littledog, write_ar
 
 from robots.errors import UserError
 from robots.graph import load_robot
-from sysid.excitation import SensorNoise
 from sysid.methods.delay import estimate_delay
 from sysid.methods.regressor import fit_regressor
 from sysid.methods.trajectory import fit_trajectory
 from sysid.problem import Noise, build_problem
-from sysid.rig import hung_model
+from sysid.record import SensorNoise
 
 NOISE = SensorNoise(qpos=1e-3, qvel=2e-2)
 DT = 0.002  # physics step of both robots [s]
@@ -54,9 +53,9 @@ def test_trajectory_matching_recovers_arm_params_from_the_nominal_guess(arm):
 def test_littledog_standing_trunk_mass_kp_and_delay():
     """The floating base on its feet: contacts, the free joint, trunk mass."""
     truth = {"body/trunk/mass": 2.4, "actuator/.*/kp": 10.8, "actuator/.*/delay": 0.01}
-    ep = record_littledog(truth, 3.0, NOISE)
-    problem = build_problem(load_robot("littledog"), [ep], list(truth), window_s=0.3, max_windows=6)
-    est = fit_trajectory(problem, np.random.default_rng(0), nthread=2, rounds=2)
+    ep = record_littledog(truth, 4.0, NOISE, amplitude_rad=0.05)  # s2r rollout's default: feet stay down
+    problem = build_problem(load_robot("littledog"), [ep], list(truth), window_s=0.4, max_windows=8)
+    est = fit_trajectory(problem, np.random.default_rng(0), nthread=2)
     check_recovered(est, list(truth))
 
 
@@ -83,7 +82,7 @@ def test_delay_method_alone(arm):
 def test_regressor_on_the_hung_robot_base_parameters_and_consistency():
     graph = load_robot("littledog")
     truth = {"joint/.*/damping": 0.018, "joint/.*/armature": 0.0007, "body/.*_shin/mass": 0.06}
-    ep = record_littledog(truth, 2.0, SensorNoise(1e-4, 2e-3), amplitude_rad=0.3, model=hung_model(graph), substeps=1)
+    ep = record_littledog(truth, 2.0, SensorNoise(1e-4, 2e-3), amplitude_rad=0.3, hung=True, substeps=1)
     problem = build_problem(graph, [ep], list(truth), needs=["actuator_force"], noise=Noise(1e-4, 2e-3))
     est = fit_regressor(problem, np.random.default_rng(0), max_samples=500)
     for address in ("joint/.*/damping", "joint/.*/armature"):
@@ -107,9 +106,9 @@ def test_consistency_check_flags_an_impossible_body():
     from robots.pinocchio_bridge import to_pinocchio
     from sysid.backend import pinocchio
     from sysid.methods.regressor import DYN, _consistency
-    from sysid.rig import hung_spec
+    from transfer.excitation import fixed_base
 
-    robot = to_pinocchio(hung_spec(load_robot("littledog")))
+    robot = to_pinocchio(fixed_base(load_robot("littledog")).world_spec())
     pi = robot.model.inertias[1].toDynamicParameters()
     names = [f"FL_hip.{p}" for p in DYN] + ["FL_hip_abd.damping"]
     good = _consistency(np.concatenate([pi, [0.01]]), names, robot, pinocchio())

@@ -18,7 +18,7 @@ import yaml
 from test_sysid_support import ARM_TRUTH, record_arm, record_littledog, write_arm
 
 from robots.graph import load_robot
-from sysid.excitation import SensorNoise
+from sysid.record import SensorNoise
 from transfer.logs import LogWriter
 from transfer.rollouts import Episode
 

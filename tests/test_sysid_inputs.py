@@ -16,12 +16,11 @@ from robots.errors import UserError
 from robots.graph import load_robot
 from sysid import data
 from sysid.backend import EXTRA, mujoco_sysid
-from sysid.excitation import SensorNoise
 from sysid.methods.replay import Replay
 from sysid.methods.trajectory import check_informative
 from sysid.params import fit_param
 from sysid.problem import build_problem
-from sysid.rig import hung_model
+from sysid.record import SensorNoise
 from transfer.rollouts import Episode
 
 
@@ -114,7 +113,7 @@ def test_params_the_logs_cannot_inform_are_one_line_errors(arm, arm_log):
     with pytest.raises(UserError) as err:
         check_informative(problem, {"geom/fore_geom/friction": 1.0}, np.random.default_rng(0), 1)
     assert "cannot be informed by these logs" in one_line(err) and "never touch anything" in str(err.value)
-    hung = record_littledog({}, 1.0, SensorNoise(), model=hung_model(load_robot("littledog")))
+    hung = record_littledog({}, 1.0, SensorNoise(), hung=True)
     assert "root" not in hung.meta.joint_names
     with pytest.raises(UserError) as err:
         build_problem(load_robot("littledog"), [hung], ["body/trunk/mass"])
@@ -146,10 +145,14 @@ def test_missing_sysid_extra_names_the_install(monkeypatch):
     assert EXTRA in one_line(err) and "pip install 'mujoco[sysid]'" in EXTRA
 
 
-def test_hung_rig_has_no_free_joint_and_the_nominal_pose(littledog):
-    model = hung_model(littledog)
+def test_logs_without_the_free_joint_are_of_the_hung_robot(littledog):
+    hung = record_littledog({}, 1.0, SensorNoise(), hung=True)
+    model, _ = data.model_for(littledog, [hung])
     assert model.nq == 12 and not np.any(model.jnt_type == mujoco.mjtJoint.mjJNT_FREE)
-    assert model.key("nominal").qpos[model.joint("FL_knee").qposadr[0]] == pytest.approx(-1.2)
+    standing = record_littledog({}, 1.0, SensorNoise())
+    assert data.model_for(littledog, [standing])[0].nq == 19
+    with pytest.raises(UserError, match="some logs are of the robot on the ground and some of it hung"):
+        data.model_for(littledog, [hung, standing])
 
 
 def test_log_columns_are_mapped_by_name(arm, arm_log):

@@ -13,7 +13,8 @@ from pathlib import Path
 import numpy as np
 
 from robots.graph import BodyGraph, load_robot
-from sysid.excitation import Multisine, SensorNoise, record
+from sysid.record import SensorNoise, record
+from transfer.excitation import ExcitationController, fixed_base
 from transfer.parameter_set import ParameterSet
 from transfer.rollouts import Episode
 from transfer.sim import Sim
@@ -87,15 +88,18 @@ def record_arm(graph: BodyGraph, values: dict, duration_s: float, noise: SensorN
     """An excitation log of the arm under values, with sensor noise; truth for every address."""
     sim = Sim(graph, 1, nthread=1)
     sim.apply(ParameterSet.from_dict(values))
-    return record(sim, Multisine(amplitude_rad=amplitude_rad, seed=seed), duration_s, noise,
-                  np.random.default_rng(seed), truth=list(values))
+    exc = ExcitationController(graph, sim.model, amplitude_rad=amplitude_rad, seed=seed)
+    return record(sim, exc, duration_s, noise, np.random.default_rng(seed), truth=list(values))
 
 
 def record_littledog(values: dict, duration_s: float, noise: SensorNoise, seed: int = 0,
-                     amplitude_rad: float = 0.1, model=None, substeps: int | None = None) -> Episode:
-    """LittleDog standing (or, with model, on that model: the hung rig) under values."""
+                     amplitude_rad: float = 0.1, hung: bool = False, substeps: int | None = None) -> Episode:
+    """LittleDog standing (or hung from its trunk, as `controller.base=fixed`) under values."""
     graph = load_robot("littledog")
-    sim = Sim(graph, 1, nthread=1, models=None if model is None else [model])
+    if hung:
+        graph = fixed_base(graph)
+    sim = Sim(graph, 1, nthread=1)
     sim.apply(ParameterSet.from_dict(values))
-    return record(sim, Multisine(amplitude_rad=amplitude_rad, seed=seed), duration_s, noise,
-                  np.random.default_rng(seed), truth=list(values), substeps=substeps)
+    exc = ExcitationController(graph, sim.model, amplitude_rad=amplitude_rad, seed=seed,
+                               base="fixed" if hung else "standing")
+    return record(sim, exc, duration_s, noise, np.random.default_rng(seed), truth=list(values), substeps=substeps)

@@ -19,8 +19,8 @@ together), inside the prior ranges. In rounds:
    (its prior the logged state), delays snap to whole physics steps (a search of the
    steps around the continuous value, the other Params profiled out linearly:
    `sysid.methods.delay`), the other Params refit;
-2. the same again (the states re-linearized at the better values), unless round 1
-   moved nothing by more than 1e-3.
+2. the same again (the states re-linearized at the better values), until a round
+   moves no Param by more than half its interval (`CONVERGED`), at most `rounds`.
 
 Measured (LittleDog standing, 0.1 rad multisine, 1 mrad / 0.02 rad/s noise, 10 s):
 without the state marginalization, damping and armature come out doubled and kp, mass
@@ -59,12 +59,16 @@ COARSE_WINDOWS = 16
 """Round 0 (from the nominal values, the longest) fits on this many windows only."""
 MISFIT = 1.3
 """A fit whose residual rms exceeds this many noise stds gets a warning about its intervals."""
+CONVERGED = 0.5
+"""Rounds stop once one moves no Param by more than this fraction of its 95 % interval."""
 SEARCH_STEPS = 4
 """After the joint fit with continuous delays, whole steps are searched this far either side."""
-LM_OPTIONS = {"x_scale": "jac", "mu_factor": 10.0**0.5, "xtol": 1e-5}
-"""mujoco.minimize.least_squares settings: column-scaled steps, so that its regularizer range
-means the same for every problem; a coarser regularizer ladder and step tolerance, so that
-it stops within a few residual evaluations once the steps are below 1e-5 of the values."""
+LM_OPTIONS = {"x_scale": "jac", "mu_min": 1e-4, "mu_max": 1e2, "mu_factor": 10.0, "xtol": 1e-3}
+"""mujoco.minimize.least_squares settings. Column-scaled steps ("jac"), so the scaled
+Hessian has a unit diagonal and a regularizer of 1e2 already means steps 100x shorter
+than Gauss-Newton's: its default ladder (1e-6 to 1e8 by 10^0.1) spends ~140 residual
+evaluations failing to improve at the optimum, this one at most 6. Steps below 1e-3 of
+the values end it (intervals are wider than that)."""
 
 
 def fit_trajectory(
@@ -74,7 +78,7 @@ def fit_trajectory(
     nthread: int | None = None,
     rel_ci: float = 0.05,
     start: Mapping[str, float] | None = None,
-    rounds: int = 2,
+    rounds: int = 5,
 ) -> Estimate:
     """Sysid method: fit every Param of the problem by trajectory matching.
 
@@ -85,7 +89,7 @@ def fit_trajectory(
         nthread: rollout threads (default: all cores).
         rel_ci: identifiable if the 95 % half-width is below this fraction of the value.
         start: starting numbers by address (default: nominal).
-        rounds: alternations of window-state correction and Param fit (`sysid.methods.shooting`).
+        rounds: at most this many rounds (0 and at least 1; see the module docstring).
 
     Raises:
         UserError: a Param no replayed signal depends on.
@@ -106,22 +110,29 @@ def fit_trajectory(
         coarse.smooth_delay = bool(delays)
         report["rms_start"] = _rms(coarse.residual(coarse.parameters(numbers, [])))
         states = shooting.recentre(coarse, numbers, move=False)
-        numbers, report["iterations"] = _least_squares(coarse, numbers, list(numbers), max_iters)
+        numbers, report["iterations"], _ = _least_squares(coarse, numbers, list(numbers), max_iters)
         report["rounds"].append({**states, "windows": len(coarse.windows), "numbers": dict(numbers)})
     # then every window: states move, delays snap to whole steps, the rest refits
     replay = Replay(problem, nthread)
     profiles: dict = {}
     for round_ in range(1, max(rounds, 2)):
         before = dict(numbers)
-        with clock(f"round {round_}"):
+        with clock(f"round {round_} states"):
             states = shooting.recentre(replay, numbers, move=True)
+        with clock(f"round {round_} delays"):
             if delays:
                 numbers, profiles = delay.search(replay, numbers, smooth, around=SEARCH_STEPS)
+        moved = 0.0
+        with clock(f"round {round_} fit"):
             if smooth:
-                numbers, iters = _least_squares(replay, numbers, smooth, max_iters)
+                numbers, iters, half = _least_squares(replay, numbers, smooth, max_iters)
                 report["iterations"] += iters
-        report["rounds"].append({**states, "windows": len(replay.windows), "numbers": dict(numbers)})
-        if round_ > 1 and all(abs(numbers[a] - before[a]) <= 1e-3 * max(abs(before[a]), 1e-12) for a in numbers):
+                # how far the round moved each Param, in units of its (Gauss-Newton) interval
+                moved = max(abs(numbers[a] - before[a]) / max(h, 1e-300) for a, h in half.items())
+        stable = all(numbers[a] == before[a] for a in delays)
+        report["rounds"].append({**states, "windows": len(replay.windows), "moved_ci": moved,
+                                 "numbers": dict(numbers)})
+        if stable and moved < CONVERGED:
             break
     with clock("intervals"):
         if delays:  # the profiles at the final values
@@ -165,17 +176,23 @@ class _Clock:
 
 
 def _least_squares(replay: Replay, numbers: dict[str, float], free: list[str], max_iters: int):
+    """(numbers, iterations, {address: Gauss-Newton 95 % half-width [its units]}) of one fit."""
     mjs = replay.mjs
     pdict = replay.parameters(numbers, free).move_off_bounds()
     trace = io.StringIO()
     with _quiet_absl():
-        opt, _ = mjs.optimize(pdict, replay.residual_fn, optimizer="mujoco", verbose=False, max_iters=max_iters,
-                              jacobian=lambda x, r: replay.jacobian(pdict, x, central=False, r=r),
-                              output=trace, **LM_OPTIONS)
+        opt, result = mjs.optimize(pdict, replay.residual_fn, optimizer="mujoco", verbose=False, max_iters=max_iters,
+                                   jacobian=lambda x, r: replay.jacobian(pdict, x), output=trace, **LM_OPTIONS)
     lines = [ln for ln in trace.getvalue().splitlines() if ln.strip()]
     log.debug("least squares:\n%s", "\n".join(lines))
     iters = sum(1 for ln in lines if ln.startswith("iter:"))
-    return replay.numbers(opt), iters
+    # the backend's last Jacobian is at the end point (its full-verbosity trace), and
+    # its objective is |r|^2 / 2 there
+    jac = np.asarray(result.jac)
+    sigma2 = 2.0 * float(result.extras["objective"][-1]) / max(jac.shape[0] - jac.shape[1], 1)
+    var = sigma2 * np.diag(np.linalg.pinv(jac.T @ jac))
+    half = {a: 1.96 * float(np.sqrt(max(v, 0.0))) * replay.problem.param(a).scale for a, v in zip(free, var)}
+    return replay.numbers(opt), iters, half
 
 
 def _smooth_estimates(problem: SysidProblem, replay: Replay, numbers: dict[str, float],
