@@ -105,3 +105,18 @@ def test_calibration_counts_truth_inside_the_95_interval_and_settling_finds_the_
     x = np.where(t < 2.0, 0.0, 1.0 - np.exp(-(t - 2.0) / 0.2))[:, None]  # first-order response, tau 0.2 s
     lat = estimates.settling(np.repeat(x, 3, axis=1), t, 2.0, tolerance=0.2)
     assert lat["followed"] == 3 and abs(lat["settle_s_median"] - 0.2 * np.log(5)) < 0.03
+
+
+def test_intervals_that_reach_the_training_support_are_open_beyond_it():
+    # an estimate pinned at the top of the training range (u = 1) cannot tell 1 from 2
+    mean, std = np.array([[0.9, 0.0, -0.9]]), np.array([[0.1, 0.1, 0.1]])
+    lo, hi = estimates.intervals(mean, std, support=1.0)
+    assert hi[0, 0] == np.inf and np.isfinite(lo[0, 0]) and lo[0, 0] < 0.9
+    assert np.isfinite(lo[0, 1]) and np.isfinite(hi[0, 1])  # an interior estimate stays closed
+    assert lo[0, 2] == -np.inf and np.isfinite(hi[0, 2])
+    truth = np.array([2.0, 0.5, -2.0])  # beyond the support, inside, beyond
+    trace = estimates.EstimateTrace(np.array([1.0]), mean[None], std[None], np.zeros((1, 1, 2)), np.ones((1, 1), bool))
+    cal = estimates.calibration(trace, truth, 1.0, ["a", "b", "c"], support=1.0)
+    assert cal["per_param"]["a"]["coverage"] == 1.0 and cal["per_param"]["c"]["coverage"] == 1.0
+    assert cal["per_param"]["b"]["coverage"] == 0.0  # 0.5 is 5 sigma from an interior estimate
+    assert cal["coverage_gaussian"] == 0.0 and abs(cal["open_intervals"] - 2 / 3) < 1e-12

@@ -1,7 +1,7 @@
 """The online estimator at work: traces, calibration, and latency after a parameter jump.
 
     trace = estimate_trace(sim, controller, student, duration_s=6.0, jumps={300: pset})
-    cal = calibration(trace, truth, at_s=3.0)        # how often truth ∈ μ ± 1.96 σ
+    cal = calibration(trace, truth, at_s=3.0, support=1.0)   # how often truth ∈ the 95 % interval
     lat = settling(trace, component=k, jump_s=3.0)   # time until the estimate settles
 
 `estimate_trace` resets the Sim and steps it under an adaptive `PolicyController`
@@ -78,17 +78,42 @@ def estimate_trace(sim, controller, student, duration_s: float, jumps: dict[int,
     return EstimateTrace(t, np.stack(mean), np.stack(std), np.stack(latent), alive)
 
 
-def calibration(trace: EstimateTrace, truth: np.ndarray, at_s: float, labels: list[str]) -> dict:
-    """Coverage of the 95 % intervals at at_s; truth (n, P) or (P,). Per Param and overall."""
+def intervals(mean: np.ndarray, std: np.ndarray, support: float | None = 1.0) -> tuple[np.ndarray, np.ndarray]:
+    """The estimator's 95 % intervals: μ ± 1.96 σ, open past the training support they reach.
+
+    The estimator only ever saw Params inside the training DR (|u| <= 1 in the privileged
+    vector's units), so near an edge of that support it cannot tell "at the edge" from
+    "beyond it": an interval that reaches an edge (μ + 1.96 σ >= 1) says "at least μ − 1.96 σ"
+    and is open above, and likewise below. `support=None`: the plain Gaussian interval.
+    """
+    lo, hi = mean - Z95 * std, mean + Z95 * std
+    if support is not None:
+        lo = np.where(lo <= -support, -np.inf, lo)
+        hi = np.where(hi >= support, np.inf, hi)
+    return lo, hi
+
+
+def calibration(trace: EstimateTrace, truth: np.ndarray, at_s: float, labels: list[str],
+                support: float | None = None) -> dict:
+    """Coverage of the 95 % intervals at at_s; truth (n, P) or (P,). Per Param and overall.
+
+    `coverage` counts the estimator's intervals (`intervals`, open past the training
+    support with `support=1.0`); `coverage_gaussian` the plain μ ± 1.96 σ, for comparison.
+    """
     k = min(int(np.searchsorted(trace.time_s, at_s)), len(trace.time_s) - 1)
     keep = trace.alive[k]
     mu, sd = trace.mean[k][keep], trace.std[k][keep]
     truth = np.broadcast_to(truth, trace.mean[k].shape)[keep]
-    inside = np.abs(truth - mu) <= Z95 * sd
+    lo, hi = intervals(mu, sd, support)
+    inside = (truth >= lo) & (truth <= hi)
+    gaussian = np.abs(truth - mu) <= Z95 * sd
     return {
-        "episodes": int(keep.sum()), "at_s": float(trace.time_s[k]),
+        "episodes": int(keep.sum()), "at_s": float(trace.time_s[k]), "support": support,
         "coverage": float(inside.mean()) if inside.size else None,
-        "per_param": {lab: {"coverage": float(inside[:, i].mean()), "rmse": float(np.sqrt(((truth[:, i] - mu[:, i]) ** 2).mean())),
+        "coverage_gaussian": float(gaussian.mean()) if inside.size else None,
+        "open_intervals": float(np.mean(~np.isfinite(lo) | ~np.isfinite(hi))) if inside.size else None,
+        "per_param": {lab: {"coverage": float(inside[:, i].mean()), "coverage_gaussian": float(gaussian[:, i].mean()),
+                            "rmse": float(np.sqrt(((truth[:, i] - mu[:, i]) ** 2).mean())),
                             "mean_std": float(sd[:, i].mean())} for i, lab in enumerate(labels)} if inside.size else {},
     }
 

@@ -140,11 +140,14 @@ def format_pooled(pooled: list[dict], tests: list[dict]) -> str:
 
 
 def format_estimator(result: dict) -> str:
-    lines = ["online estimator: coverage of the 95 % intervals (episodes)"]
+    lines = ["online estimator: coverage of the 95 % intervals, open past the training support they reach "
+             "(plain μ ± 1.96 σ; share of open intervals; episodes)"]
     for source, c in result["calibration"].items():
         per = "  ".join(f"{k} {100 * v['coverage']:.0f}%" for k, v in c["per_param"].items())
         cov = "-" if c["coverage"] is None else f"{100 * c['coverage']:.1f}%"
-        lines.append(f"  {source:22s} {cov:>6s} ({c['episodes']} ep)   {per}")
+        gauss = "-" if c.get("coverage_gaussian") is None else f"{100 * c['coverage_gaussian']:.1f}%"
+        opened = "-" if c.get("open_intervals") is None else f"{100 * c['open_intervals']:.0f}% open"
+        lines.append(f"  {source:22s} {cov:>6s} ({gauss}; {opened}; {c['episodes']} ep)   {per}")
     lines.append("adaptation latency after a mid-episode jump (median settling time of the estimate / of ẑ)")
     for name, lat in result["latency"].items():
         if "error" in lat:
@@ -183,7 +186,7 @@ def _calibration(cfg: DictConfig, graph, run: Path, out: Path) -> dict:
     sim = Sim(graph, int(c.dr_episodes), seed=int(cfg.seed) + 777,
               reset_hooks=[*dr.reset_hooks(), perturb_initial_state(Perturbation())], step_hooks=dr.step_hooks())
     trace = estimates.estimate_trace(sim, make(graph, sim.model, (0.10, 0.0)), actor, float(c.duration_s))
-    res["training DR (fresh)"] = estimates.calibration(trace, layout.observe(sim), float(c.at_s), layout.labels)
+    res["training DR (fresh)"] = estimates.calibration(trace, layout.observe(sim), float(c.at_s), layout.labels, 1.0)
     for name in cfg.targets:
         target = Target.from_config(compose(config_name="eval", overrides=[f"robot={graph.name}", f"target={name}"]).target)
         cover = []
@@ -196,7 +199,7 @@ def _calibration(cfg: DictConfig, graph, run: Path, out: Path) -> dict:
             trace = estimates.estimate_trace(sim, make(variant, sim.model, (target.command_speed_cm_s / 100, 0.0)),
                                              actor, float(c.duration_s), ground=member.terrain is not None)
             cover.append(estimates.calibration(trace, layout.of_parameter_set(sim.model, member.pset),
-                                               float(c.at_s), layout.labels))
+                                               float(c.at_s), layout.labels, 1.0))
         res[name] = _merge(cover, layout.labels)
     (out / "calibration.json").write_text(json.dumps(res, indent=1))
     return res
@@ -206,9 +209,13 @@ def _merge(parts: list[dict], labels: list[str]) -> dict:
     n = sum(p["episodes"] for p in parts)
     w = [p["episodes"] / max(n, 1) for p in parts]
     per = {lab: {key: float(sum(wi * p["per_param"][lab][key] for wi, p in zip(w, parts) if p["per_param"]))
-                 for key in ("coverage", "mean_std")} for lab in labels}
-    cov = sum(wi * p["coverage"] for wi, p in zip(w, parts) if p["coverage"] is not None) if n else None
-    return {"episodes": n, "coverage": cov, "per_param": per, "members": parts}
+                 for key in ("coverage", "coverage_gaussian", "mean_std")} for lab in labels}
+
+    def pooled(key: str) -> float | None:
+        return sum(wi * p[key] for wi, p in zip(w, parts) if p[key] is not None) if n else None
+
+    return {"episodes": n, "coverage": pooled("coverage"), "coverage_gaussian": pooled("coverage_gaussian"),
+            "open_intervals": pooled("open_intervals"), "per_param": per, "members": parts}
 
 
 def _latency(cfg: DictConfig, graph, run: Path) -> dict:
