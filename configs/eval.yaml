@@ -12,6 +12,7 @@ run: null           # a training run directory: its policy is evaluated too (met
 runs: null          # or several: {name: run_dir, ...}
 seed: 0
 nthread: null
+torch_threads: 1    # policy inference on one thread (OpenMP spin threads starve the physics)
 
 hydra:
   run:

@@ -7,10 +7,13 @@
 The observation is built by the task's own function (`transfer.tasks.walk`), from qpos and
 qvel only, so a trained policy, the trot baseline and any other controller run through
 the same evaluation (`transfer.evaluate`). The controller keeps the last action per
-environment; `reset()` clears it. With `history_len` > 0 it also keeps the last
-`history_len` observations and feeds them as the `history` group (adaptive students,
-`policies.adapt_models`), as the training env does: oldest first, the current one last,
-filled with the first observation of an episode. `last_obs` is what the actor saw last.
+environment; `reset()` clears it. With a heading task (`task.heading_gain` > 0) the
+command's second entry is a heading in the world (0: +x) and the policy sees the yaw
+rate that steers towards it (`WalkTask.policy_command`), as in training. With
+`history_len` > 0 it also keeps the last `history_len` observations and feeds them as
+the `history` group (adaptive students, `policies.adapt_models`), as the training env
+does: oldest first, the current one last, filled with the first observation of an
+episode. `last_obs` is what the actor saw last.
 """
 
 from __future__ import annotations
@@ -37,7 +40,7 @@ class PolicyController:
     model: mujoco.MjModel
     actor: torch.nn.Module
     task: WalkTask
-    command: tuple[float, float] = (0.10, 0.0)  # (vx [m/s], yaw rate [rad/s])
+    command: tuple[float, float] = (0.10, 0.0)  # (vx [m/s], yaw rate [rad/s] or, task.heading_gain > 0, heading [rad])
     history_len: int = 0  # > 0: feed the `history` group too
     _last: np.ndarray | None = field(default=None, init=False)
     _history: np.ndarray | None = field(default=None, init=False)
@@ -60,7 +63,8 @@ class PolicyController:
         cmd = np.broadcast_to(np.asarray(self.command, float), (n, 2))
         t = np.broadcast_to(np.asarray(time_s, float), (n,))
         phase = None if self.prior is None else self.prior.phase_obs(t)
-        obs = self.task.observe(proprio(self.layout, qpos, qvel), self._last, cmd, phase)
+        p = proprio(self.layout, qpos, qvel)
+        obs = self.task.observe(p, self._last, self.task.policy_command(cmd, p.yaw), phase)
         groups = {"policy": torch.as_tensor(obs, dtype=torch.float32)}
         if self.history_len:
             new = obs[:, None]

@@ -9,6 +9,14 @@ the best nominal success so far (ties: the later one) is kept as `best.pt`, whic
 evaluation and export deploy; PPO can degrade late, and the held-out targets are never
 used to choose it. rsl_rl's own
 per-iteration report is redirected to `rsl_rl.log` in the run directory.
+
+If the env's DR has a curriculum (`transfer.dr.Curriculum`), training starts at its
+level 0; after each chunk the level is updated with the chunk's no-fall rate,
+1 − falls per episode length (`task.episode_s`) of simulated time (a chunk is shorter than
+an episode, so a fraction of the episodes that ended would count the early time-outs of
+the randomized episode lengths), and the env restarts under the widened DR when the
+width factor changes (new boards when the terrain's difficulty does). The history rows
+carry `curriculum_factor` and `train_no_fall`. A resumed run starts the curriculum anew.
 """
 
 from __future__ import annotations
@@ -78,6 +86,7 @@ def make_runner(env, tcfg: dict, out: Path, robot: str, dr: str, task_cfg: dict)
 def train(runner, env, graph, task, out: Path, budget: TrainBudget, walk: WalkCheck, seed: int) -> dict:
     """Learn until the budget (or walking, if asked); progress and final nominal evaluation."""
     start_it = runner.current_learning_iteration
+    curriculum = _Curriculum.of(env, seed)
     history: list[dict] = []
     time_to_walk = None
     best_success = -1.0
@@ -99,6 +108,8 @@ def train(runner, env, graph, task, out: Path, budget: TrainBudget, walk: WalkCh
         rew = float(np.mean(runner.logger.rewbuffer)) if runner.logger.rewbuffer else float("nan")
         row = {"iteration": it, "wall_time_s": wall, "env_steps": (it - start_it) * steps_per_it,
                "steps_per_s": chunk * steps_per_it / chunk_s, "mean_reward": rew, **ev}
+        if curriculum is not None:
+            row.update(curriculum.step())
         history.append(row)
         walking = ev["success_rate"] >= walk.success_rate
         if ev["success_rate"] >= best_success:  # ties go to the later, longer-trained policy
@@ -109,8 +120,10 @@ def train(runner, env, graph, task, out: Path, budget: TrainBudget, walk: WalkCh
         if time_to_walk is None and walking:
             time_to_walk = wall
         done = max((it - start_it) / budget.max_iterations, wall / budget.time_budget_s)
+        cur = "" if curriculum is None else (f"  no-fall {row['train_no_fall']:4.0%}  "
+                                             f"curriculum {row['curriculum_factor']:.2f}")
         print(f"it {it:5d}  {row['steps_per_s']:7.0f} steps/s  reward {rew:7.2f}  nominal success "
-              f"{ev['success_rate']:4.0%}  speed {ev['speed_cm_s']:5.2f} cm/s  elapsed {wall:5.0f} s  "
+              f"{ev['success_rate']:4.0%}  speed {ev['speed_cm_s']:5.2f} cm/s{cur}  elapsed {wall:5.0f} s  "
               f"ETA {max(0.0, wall / max(done, 1e-9) - wall):5.0f} s", flush=True)
         if walking and walk.stop_when_walking:
             break
@@ -124,3 +137,46 @@ def train(runner, env, graph, task, out: Path, budget: TrainBudget, walk: WalkCh
         "iterations": runner.current_learning_iteration, "success_rate": final["success_rate"],
         "speed_cm_s": final["speed_cm_s"], "time_to_walk_s": time_to_walk, "history": history,
     }
+
+
+class _Curriculum:
+    """The DR curriculum of a training env: level, no-fall rate per chunk, env restarts."""
+
+    def __init__(self, env, seed: int):
+        from transfer.dr import CurriculumState
+
+        self.env, self.full = env, env.dr
+        self.state = CurriculumState(env.dr.curriculum)
+        self.rng = np.random.default_rng(seed + 104729)
+        self._boards = None
+        self._apply()
+
+    @staticmethod
+    def of(env, seed: int) -> _Curriculum | None:
+        dr = getattr(env, "dr", None)
+        return None if dr is None or dr.curriculum is None else _Curriculum(env, seed)
+
+    def _apply(self) -> None:
+        dr = self.state.apply(self.full)
+        term = dr.terrain()
+        boards = None
+        if term is not None and term != self._boards:
+            boards, self._boards = term.sample_boards(self.env.num_envs, self.rng), term
+        self.env.set_dr(dr, terrain=boards)
+        self.env.env_steps = self.env.episodes_fell = 0
+        # spread the restarted episodes' ends, as rsl_rl does at the start of training
+        self.env.episode_length_buf = self.rng.integers(0, int(self.env.max_episode_length), self.env.num_envs)
+
+    def step(self) -> dict:
+        """Update the level with this chunk's no-fall rate; restart the env if it changed."""
+        episodes = self.env.env_steps / self.env.max_episode_length  # episode lengths simulated
+        fell = self.env.episodes_fell
+        no_fall = max(0.0, 1.0 - fell / episodes) if episodes else 0.0
+        before = self.state.factor
+        self.state.update(success=no_fall)
+        if self.state.factor != before:
+            self._apply()
+        else:
+            self.env.env_steps = self.env.episodes_fell = 0
+        return {"train_no_fall": no_fall, "train_falls": fell, "curriculum_level": self.state.level,
+                "curriculum_factor": self.state.factor}

@@ -260,6 +260,19 @@ def test_curriculum_widens_monotonically_and_one_is_identity():
     assert CurriculumState(Curriculum(0.5, 1.0, 10)).apply(dr).terms["kp"].low == pytest.approx(0.8)
 
 
+def test_a_curriculum_limited_to_the_terrain_keeps_the_param_ranges():
+    dr = build_dr({
+        "kp": {"_target_": "transfer.dr.ParamTerm", "param": "actuator/.*/kp", "low": 0.6, "high": 1.4},
+        "terrain": {"_target_": "transfer.dr.TerrainTerm", "classes": ["slope"], "heights_cm": [0.0, 12.0],
+                    "seeds": [0, 9]},
+        "cur": {"_target_": "transfer.dr.Curriculum", "start": 0.25, "steps": 3, "terms": ["terrain"]},
+    })
+    now = CurriculumState(dr.curriculum).apply(dr)
+    assert now.terms["kp"] is dr.terms["kp"] and now.terrain().heights_cm == (0.0, 3.0)
+    with pytest.raises(UserError, match="not entries"):
+        CurriculumState(Curriculum(terms=["terain"])).apply(dr)
+
+
 # ---------------------------------------------------------------- errors
 
 
@@ -310,11 +323,15 @@ def test_dr_show_lists_every_term(tmp_path):
         cwd=tmp_path, env=env, capture_output=True, text=True, timeout=120,
     )
     assert r.returncode == 0, r.stderr
-    names = list(OmegaConf.load(CONFIGS / "wide.yaml"))
-    listed = {line.split()[0] for line in r.stdout.splitlines()[1:] if line and not line.startswith((" ", "["))}
+    wide = OmegaConf.load(CONFIGS / "wide.yaml")
+    names = [k for k, v in wide.items() if not v._target_.endswith(".Curriculum")]  # the curriculum is no term
+    lines = r.stdout.splitlines()[1:]
+    listed = {line.split()[0] for line in lines if line and not line.startswith((" ", "[", "curriculum:"))}
     assert listed == set(names)
+    assert any(line.startswith("curriculum: width") and "terrain" in line for line in lines)
     results = json.loads((tmp_path / "results.json").read_text())
     assert list(results["terms"]) == names
+    assert results["curriculum"]["terms"] == ["terrain"]
     kp = results["terms"]["kp"]["params"]["actuator/.*/kp"]
     assert len(kp["elements"]) == 12 and kp["low_abs"][0] == pytest.approx([12.0 * 0.7])
     assert (tmp_path / "dr_samples.png").stat().st_size > 0

@@ -52,6 +52,31 @@ def test_time_outs_are_reported_and_envs_reset_themselves(env):
     assert torch.isfinite(rew).all()
 
 
+def test_heading_commands_steer_towards_the_heading_within_the_yaw_rate_limits():
+    task = WalkTask(heading_gain=1.0, command_heading_rad=(-0.5, 0.5), command_yaw_rad_s=(-0.3, 0.3))
+    cmd = np.array([[0.1, 0.0], [0.1, 0.0], [0.05, 3.0]])
+    out = task.policy_command(cmd, np.array([0.1, -1.0, -3.0]))  # -3 -> 3: 0.28 rad the short way
+    assert out[:, 0] == pytest.approx(cmd[:, 0])
+    assert out[:, 1] == pytest.approx([-0.1, 0.3, -0.2832], abs=1e-3)
+    drawn = task.sample_commands(np.random.default_rng(0), 100)[:, 1]
+    assert drawn.min() >= -0.5 and drawn.max() <= 0.5
+    assert WalkTask().policy_command(cmd, np.zeros(3)) is cmd  # yaw-rate commands pass through
+
+
+def test_set_dr_restarts_the_envs_on_new_boards():
+    from transfer.terrain import TerrainSpec
+
+    e = LocomotionEnv(load_robot("littledog"), WalkTask(episode_s=0.3), 4, dr=build_dr(MASS_DR), seed=0, nthread=1)
+    for _ in range(5):
+        e.step(torch.zeros(4, e.num_actions))
+    assert e.env_steps == 20
+    boards = [TerrainSpec("slope", 4.0, s, (4.0, 2.0)) for s in range(4)]
+    e.set_dr(build_dr(MASS_DR), terrain=boards)
+    assert e.has_terrain and (e.episode_length_buf == 0).all()
+    obs, rew, _, _ = e.step(torch.zeros(4, e.num_actions))
+    assert torch.isfinite(rew).all() and obs["critic"].shape[0] == 4
+
+
 def _train(tmp_path: Path, *extra: str, wait: bool = True):
     cmd = [sys.executable, "-m", "transfer.cli", "train", *TINY, f"run_dir={tmp_path}", *extra]
     if wait:

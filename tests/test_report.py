@@ -100,8 +100,9 @@ def test_duplicate_episode_and_reserved_member_rejected():
 
 def test_pairwise_tests_every_pair_with_holm():
     tests = pairwise_tests(_rows(), np.random.default_rng(0))
-    # per robot: 3 boards × C(3, 2) + 3 sweep members × C(2, 2)
-    assert len(tests) == 2 * (3 * 3 + 3 * 1)
+    # per robot: 3 boards × C(3, 2) + 3 sweep members × C(2, 2), then pooled: C(3, 2) + C(2, 2)
+    assert len(tests) == 2 * (3 * 3 + 3 * 1 + 3 + 1)
+    assert [t["member"] for t in tests[-8:]] == ["all"] * 8
     for t in tests:
         assert t["success_p_holm"] >= t["success_p"] - 1e-15
         assert t["speed_p_holm"] >= t["speed_p"] - 1e-15

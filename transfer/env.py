@@ -21,6 +21,12 @@ Observation groups (`num_envs` rows each):
 step (`transfer.residual.hook`): the policy trains in MuJoCo + Δ. Without it the
 simulation is unchanged.
 
+Commands are (vx, yaw) per environment, redrawn every `task.resample_s`; with a heading
+task the yaw entry is a target heading and the policy sees, and is rewarded for, the
+yaw rate that steers towards it (`WalkTask.policy_command`). `set_dr(dr, terrain)`
+restarts every environment under another DR (a curriculum step of `policies.training`);
+`env_steps` and `episodes_fell` count what step() simulated, for the curriculum.
+
 rsl_rl's runner never calls reset(): finished environments are reset inside step().
 Time-outs are in `extras["time_outs"]`, episode statistics (reward terms, tracking
 error, falls) in `extras["log"]`. The hot path is numpy over all environments; the only
@@ -57,10 +63,13 @@ class LocomotionEnv(VecEnv):
         self.rng = np.random.default_rng(seed + 7919)
         hooks = dr.reset_hooks() if dr is not None else ()
         steps = dr.step_hooks() if dr is not None else ()
+        self._nthread = nthread
+        self._residual_hook = None
         if residual is not None:  # MuJoCo + Δ: the gated residual torque, after the DR's own hooks
             from transfer.residual.hook import residual_hook
 
-            steps = (*steps, residual_hook(residual))
+            self._residual_hook = residual_hook(residual)
+            steps = (*steps, self._residual_hook)
         self.sim = Sim(graph, self.num_envs, terrain=terrain, nthread=nthread, seed=seed,
                        reset_hooks=hooks, step_hooks=steps)
         self.has_terrain = terrain is not None
@@ -88,6 +97,36 @@ class LocomotionEnv(VecEnv):
         self._geom_xpos = self.sim.batch.bind("geom_xpos")
         self._force = self.sim.batch.bind("actuator_force")
         self._episode_sums: dict[str, np.ndarray] = {}
+        self.env_steps = 0  # environment steps and falls simulated by step(), for curricula
+        self.episodes_fell = 0
+        self._restart()
+
+    def set_dr(self, dr, terrain=None) -> None:
+        """Run under another DR from now on (a curriculum step); every environment restarts.
+
+        The reset and step hooks become dr's; terrain (a list of TerrainSpecs, one per
+        environment) rebuilds the simulator on those boards, None keeps the boards. The
+        privileged observations keep the layout of the DR the env was built with, so dr
+        should randomize the same Params (a widened copy of it).
+        """
+        self.dr = dr
+        hooks, steps = dr.reset_hooks(), dr.step_hooks()
+        if self._residual_hook is not None:
+            steps = (*steps, self._residual_hook)
+        if terrain is not None:
+            self.sim = Sim(self.graph, self.num_envs, terrain=terrain, nthread=self._nthread,
+                           seed=int(self.rng.integers(2**31)), reset_hooks=hooks, step_hooks=steps)
+            self.has_terrain = True
+            self._geom_xpos = self.sim.batch.bind("geom_xpos")
+            self._force = self.sim.batch.bind("actuator_force")
+        else:
+            self.sim.reset_hooks, self.sim.step_hooks = tuple(hooks), tuple(steps)
+        self.noise = dr.observation_noise()
+        for v in self._episode_sums.values():
+            v[:] = 0.0
+        self._restart()
+
+    def _restart(self) -> None:
         self._reset_envs(np.arange(self.num_envs))
         self._obs = self._observe()
         self.history = np.repeat(self._obs["policy"][:, None], max(self.history_len, 1), axis=1)
@@ -110,12 +149,13 @@ class LocomotionEnv(VecEnv):
         self.last_action, self.action = self.action, a
         self.sim.step(self._base_ctrl() + self.task.action_scale * a)
         self._ep_len += 1
+        self.env_steps += self.num_envs
         ground = self._base_ground()
         p = proprio(self.layout, self.sim.qpos, self.sim.qvel, ground)
         touchdown_air = self._update_feet(ground)
         fell = self._fell(p) | self.sim.diverged
-        reward, terms = self.task.reward(p, self.layout, self.command, self.action, self.last_action,
-                                         self._force, touchdown_air, fell)
+        reward, terms = self.task.reward(p, self.layout, self.task.policy_command(self.command, p.yaw), self.action,
+                                         self.last_action, self._force, touchdown_air, fell)
         time_out = self._ep_len >= self.max_episode_length
         done = fell | time_out
         for k, v in terms.items():
@@ -124,6 +164,7 @@ class LocomotionEnv(VecEnv):
         ids = np.flatnonzero(done)
         if len(ids):
             extras["log"] = self._episode_log(ids, fell)
+            self.episodes_fell += int(fell[ids].sum())
             self._reset_envs(ids)
         resample = (self._ep_len % self.resample_steps == 0) & ~done
         if resample.any():
@@ -146,7 +187,7 @@ class LocomotionEnv(VecEnv):
         ground = self._base_ground()
         p = proprio(self.layout, self.sim.qpos, self.sim.qvel, ground)
         phase = None if self.prior is None else self.prior.phase_obs(self.sim.time)
-        clean = self.task.observe(p, self.action, self.command, phase)
+        clean = self.task.observe(p, self.action, self.task.policy_command(self.command, p.yaw), phase)
         noisy = self.noise.apply(clean, self.rng) if self.noise is not None else clean
         feet = self._foot_heights() - ground[:, None] if self.has_terrain else np.zeros_like(self.air_time)
         critic = np.concatenate([clean, p.lin_vel, self.params_obs, feet, p.height[:, None]], axis=1)

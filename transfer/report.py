@@ -17,6 +17,8 @@ intervals. Pairwise tests compare every two methods on one robot × target × me
 Fisher's exact test on success and a permutation test on speed (see `transfer.stats`).
 Holm's correction runs over the method pairs of that member, separately for success and
 speed: the family is "which methods differ on this board", as in the LittleDog reports.
+The pooled tests (member "all", after the per-member ones) treat the episodes of all
+members of a target as one sample, like the pooled rows.
 `better` names the method with the higher success rate when that difference is
 significant (Holm p < 0.05), else the faster one when speed differs significantly, else
 None. All outputs are JSON-ready: NaN becomes None. Bootstrap and permutation draws come
@@ -166,10 +168,12 @@ def summarize_rows(rows: list[dict], rng: np.random.Generator) -> list[dict]:
 
 
 def pairwise_tests(rows: list[dict], rng: np.random.Generator, alpha: float = ALPHA) -> list[dict]:
-    """Every pair of methods on every robot × target × member, with Holm-adjusted p-values."""
+    """Every pair of methods on every robot × target × member, then pooled (member "all"), Holm-adjusted."""
     _check(rows)
     out: list[dict] = []
-    for (robot, target, member), group in _group(rows, IDENTITY[:3]).items():
+    groups = list(_group(rows, IDENTITY[:3]).items())
+    groups += [((r, t, POOLED), g) for (r, t), g in _group(rows, ("robot", "target")).items()]
+    for (robot, target, member), group in groups:
         by_method = _group(group, ("method",))
         pairs = list(itertools.combinations(by_method, 2))
         raw = []

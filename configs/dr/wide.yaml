@@ -117,10 +117,23 @@ obs_noise:             # applied by the policy env, in observation units
   bias_std: 0.01
 terrain:
   # board class, difficulty and seed per environment (training seeds 0-99; held-out B
-  # boards use seeds >= 1000); boards are drawn once, when the simulator is built
+  # boards use seeds >= 1000); boards are drawn once, when the simulator is built.
+  # 4 x 2 m: a 10 s episode at 15 cm/s, half a radian off +x, stays on the board
+  # (walking off a narrower board's side ends the episode as a fall)
   _target_: transfer.dr.TerrainTerm
   classes: [flat, rough, slope, steps, stairs, gap, barrier, logs, rocks]
   heights_cm: [0.0, 12.0]
   seeds: [0, 99]
   height_step_cm: 1.0
-  size_m: [2.5, 1.0]
+  size_m: [4.0, 2.0]
+curriculum:
+  # board difficulty from 0-3 cm to 0-12 cm, one level per training chunk (eval_every
+  # iterations) with fewer than 0.25 falls per episode length (10 s) of simulated time;
+  # the Param ranges are wide from the start
+  _target_: transfer.dr.Curriculum
+  start: 0.25
+  end: 1.0
+  steps: 3
+  mode: success
+  success_threshold: 0.75
+  terms: [terrain]

@@ -3,7 +3,7 @@
 _target_: transfer.tasks.walk.WalkTask
 _convert_: all
 command_vx_m_s: [0.0, 0.15]     # forward speed commands [m/s]
-command_yaw_rad_s: [-0.3, 0.3]  # yaw-rate commands [rad/s]
+command_yaw_rad_s: [-0.3, 0.3]  # yaw-rate commands [rad/s]; with heading_gain > 0, the steering limit
 resample_s: 5.0
 episode_s: 10.0
 action_scale: 0.1               # [rad] per unit action (residuals on the trot prior stay small)
@@ -12,6 +12,8 @@ tracking_sigma_m_s: 0.08
 yaw_sigma_rad_s: 0.25
 air_time_target_s: 0.1
 gait_prior: trot                # trot: residuals on the trot generator (transfer/tasks/gait_prior.py); none: from scratch
+heading_gain: 1.0               # the yaw command is a heading [rad], steered at 1 rad/s per rad (0: yaw-rate commands)
+command_heading_rad: [-0.5, 0.5]  # target headings, world frame (0: +x, along the boards)
 rewards:
   _target_: transfer.tasks.walk.WalkRewards
   tracking_lin_vel: 1.0

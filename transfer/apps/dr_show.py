@@ -53,7 +53,8 @@ def main(cfg: DictConfig, out: Path) -> dict:
                 print(f"    {line}")
     if dr.curriculum is not None:
         c = dr.curriculum
-        print(f"curriculum: width × {c.start:g} -> {c.end:g} over {c.steps} levels ({c.mode})")
+        which = "every term" if c.terms is None else ", ".join(c.terms)
+        print(f"curriculum: width × {c.start:g} -> {c.end:g} over {c.steps} levels ({c.mode}) of {which}")
     marginals = dr.marginals(model)
     if marginals and cfg.plot:
         plot_samples(marginals, model, int(cfg.samples), int(cfg.seed), out / "dr_samples.png")

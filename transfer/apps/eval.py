@@ -58,6 +58,10 @@ def policy_factory(run_dir: Path, target: Target):
 def main(cfg: DictConfig, out: Path) -> dict:
     graph = load_robot(cfg.robot.name)
     target = Target.from_config(cfg.target)
+    if cfg.get("torch_threads"):
+        import torch
+
+        torch.set_num_threads(int(cfg.torch_threads))
     methods = {}
     if cfg.baseline:
         name = cfg.method or cfg.controller._target_.rsplit(".", 1)[-1].removesuffix("Controller").lower()

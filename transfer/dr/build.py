@@ -26,7 +26,7 @@ from __future__ import annotations
 
 import dataclasses
 import inspect
-from collections.abc import Iterator, Mapping
+from collections.abc import Iterator, Mapping, Sequence
 from contextlib import contextmanager
 from dataclasses import dataclass, field
 from typing import Any
@@ -81,9 +81,10 @@ class DR:
     def terrain(self) -> TerrainTerm | None:
         return next((t for t in self.terms.values() if isinstance(t, TerrainTerm)), None)
 
-    def widened(self, factor: float) -> DR:
-        """Every term widened by factor (`transfer.dr.curriculum.widen`)."""
-        return dataclasses.replace(self, terms={k: widen(t, factor) for k, t in self.terms.items()})
+    def widened(self, factor: float, only: Sequence[str] | None = None) -> DR:
+        """Every term (or those named in only) widened by factor (`transfer.dr.curriculum.widen`)."""
+        return dataclasses.replace(self, terms={k: widen(t, factor) if only is None or k in only else t
+                                                for k, t in self.terms.items()})
 
     def check(self, model: mujoco.MjModel) -> None:
         """UserError naming the entry if a term does not fit model, or two write one element."""

@@ -15,13 +15,22 @@ scaled. Other terms (pushes, observation noise) come back unchanged, the same ob
 widen(term, 1) is the term itself. factor is `start + (end - start) · level / steps`:
 in mode "schedule" `update` raises the level by one per call (or sets it to the
 iteration given); in mode "success" only when the success reported is at least
-`success_threshold`. The ranges therefore only widen (start <= end). Terrain is drawn when
-the Sim is built, so a terrain step needs a new Sim (`DR.terrain().sample_boards`).
+`success_threshold`. The ranges therefore only widen (start <= end). `terms` limits the
+curriculum to some entries (e.g. `[terrain]`: full Param ranges from the start, board
+difficulty raised on success); the others keep their configured ranges. Terrain is drawn
+when the Sim is built, so a terrain step needs a new Sim (`DR.terrain().sample_boards`).
+
+`s2r train` (`policies.training.train`) applies a DR's curriculum: it trains at level 0,
+and after every `eval_every` iterations calls `update` with that chunk's no-fall rate
+(1 − falls per episode length of simulated time), and, if the factor changed, restarts
+the environments under the widened DR (`LocomotionEnv.set_dr`, new boards if the terrain
+changed).
 """
 
 from __future__ import annotations
 
 import dataclasses
+from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
@@ -51,6 +60,8 @@ class Curriculum:
     """schedule: one level per update; success: one level per update with success >= threshold."""
     success_threshold: float = 0.8
     """Success (e.g. fraction of episodes without a fall) that earns a level."""
+    terms: Sequence[str] | None = None
+    """DR entries the curriculum widens (None: every entry)."""
 
     def __post_init__(self) -> None:
         if self.mode not in CURRICULUM_MODES:
@@ -96,8 +107,12 @@ class CurriculumState:
         return self.factor
 
     def apply(self, dr: DR) -> DR:
-        """dr with every range widened by the current factor."""
-        return dr.widened(self.factor)
+        """dr with every range (of the curriculum's terms) widened by the current factor."""
+        unknown = sorted(set(self.curriculum.terms or ()) - set(dr.terms))
+        if unknown:
+            raise UserError(f"Curriculum: terms {unknown} are not entries of the dr config; entries: "
+                            f"{', '.join(dr.terms)}")
+        return dr.widened(self.factor, self.curriculum.terms)
 
 
 def widen(term: Any, factor: float) -> Any:

@@ -16,6 +16,16 @@ Observation `policy` (the deployable one, proprioception only), per environment:
   [rad] · joint velocities (nu) [rad/s] · last action (nu) · with the trot prior, the
   gait phase (sin, cos) (2).
 
+Command: (vx [m/s], yaw). With `heading_gain` 0 the yaw entry is a yaw rate [rad/s],
+drawn in `command_yaw_rad_s`. With `heading_gain` > 0 it is a target heading [rad] in the
+world (0: +x, the direction of the terrain boards), drawn in `command_heading_rad`, and
+the yaw rate the policy sees and is rewarded for tracking is
+clip(heading_gain · wrap(heading − yaw), command_yaw_rad_s), recomputed every step
+(`policy_command`), as in legged_gym's heading commands. A blind policy that only sees
+yaw-rate commands drifts off its heading (a few tenths of a radian in 10 s); the heading
+feedback keeps it on course, as the trot baseline's heading term does. A deployed
+controller needs the base's yaw for it (motion capture or an IMU heading).
+
 Reward per control step (weights in `WalkRewards`):
   + tracking_lin_vel · exp(−|v_xy,cmd − v_xy|² / σ_v²)   base-frame planar velocity
   + tracking_yaw     · exp(−(ω_z,cmd − ω_z)² / σ_ω²)
@@ -35,7 +45,7 @@ import mujoco
 import numpy as np
 
 from robots.graph import NOMINAL_KEY, BodyGraph
-from transfer.spatial import rotate_inverse
+from transfer.spatial import rotate_inverse, yaw
 
 
 @dataclass(frozen=True)
@@ -68,6 +78,8 @@ class WalkTask:
     yaw_sigma_rad_s: float = 0.25
     air_time_target_s: float = 0.1
     gait_prior: str = "trot"  # trot: residuals on a trot generator (transfer.tasks.gait_prior); none
+    heading_gain: float = 0.0  # >0: the yaw command is a heading, tracked at this rate [1/s]
+    command_heading_rad: tuple[float, float] = (-0.5, 0.5)  # target headings (heading_gain > 0) [rad]
     rewards: WalkRewards = field(default_factory=WalkRewards)
 
     def __post_init__(self) -> None:
@@ -75,6 +87,10 @@ class WalkTask:
             from robots.errors import UserError
 
             raise UserError(f"task.gait_prior={self.gait_prior!r}: use trot or none")
+        if self.heading_gain < 0:
+            from robots.errors import UserError
+
+            raise UserError(f"task.heading_gain={self.heading_gain:g} must be >= 0 (0: yaw-rate commands)")
 
     def prior(self, graph: BodyGraph, model: mujoco.MjModel):
         """The gait prior of this task for the robot, or None."""
@@ -91,7 +107,17 @@ class WalkTask:
         return prior
 
     def sample_commands(self, rng: np.random.Generator, n: int) -> np.ndarray:
-        return np.stack([rng.uniform(*self.command_vx_m_s, n), rng.uniform(*self.command_yaw_rad_s, n)], axis=1)
+        """(n, 2) commands: vx and a yaw rate, or a target heading if heading_gain > 0."""
+        yaw = self.command_heading_rad if self.heading_gain > 0 else self.command_yaw_rad_s
+        return np.stack([rng.uniform(*self.command_vx_m_s, n), rng.uniform(*yaw, n)], axis=1)
+
+    def policy_command(self, command: np.ndarray, base_yaw: np.ndarray) -> np.ndarray:
+        """(n, 2) (vx, yaw rate) the policy sees and tracks, from a command and the base's yaw [rad]."""
+        if self.heading_gain <= 0:
+            return command
+        error = np.angle(np.exp(1j * (command[:, 1] - base_yaw)))  # wrapped to (-pi, pi]
+        rate = np.clip(self.heading_gain * error, *self.command_yaw_rad_s)
+        return np.stack([command[:, 0], rate], axis=1)
 
     def observe(self, p: Proprio, last_action: np.ndarray, command: np.ndarray,
                 phase: np.ndarray | None = None) -> np.ndarray:
@@ -131,6 +157,7 @@ class Proprio:
     joint_pos: np.ndarray  # (n, nu) relative to nominal [rad]
     joint_vel: np.ndarray  # (n, nu) [rad/s]
     height: np.ndarray  # (n,) base height above the ground under it [m]
+    yaw: np.ndarray  # (n,) heading of the base's x axis in the world [rad]
 
 
 @dataclass(frozen=True)
@@ -177,4 +204,5 @@ def proprio(layout: WalkLayout, qpos: np.ndarray, qvel: np.ndarray, ground_z: np
         joint_pos=qpos[:, layout.joint_qpos] - layout.nominal_joint_pos,
         joint_vel=qvel[:, layout.joint_dof].copy(),
         height=qpos[:, layout.base_qpos + 2] - ground_z,
+        yaw=yaw(quat),
     )
