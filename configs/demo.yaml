@@ -12,6 +12,9 @@ duration_s: 20.0     # of the tour
 episodes: 10         # per member of the held-out target
 train_budget_s: 180  # the short DR training run [s]; 0 skips it
 train_dr: littledog
+sysid: true          # record the target robot, identify it, train under dr=from_sysid (train_budget_s)
+adapt_budget_s: 180  # RMA teacher (adapt=rma) [s]; 0 skips the adaptive policy
+adapt_student_budget_s: 120  # its adaptation module (phase 2) [s]
 residual: true       # fit and score a residual on target logs (about 2 minutes)
 train_overrides: [num_envs=256, eval_every=20, eval_episodes=10]
 nthread: null

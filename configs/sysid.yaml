@@ -15,7 +15,7 @@ noise:                # sensor noise std the residual is weighted by (the interv
 bounds: {}            # prior ranges {address: [low, high]}; defaults in sysid/params.py
 rel_ci: 0.05          # identifiable: 95% half-width at most this fraction of the value
 max_iters: 30         # Levenberg-Marquardt iterations per fit
-rounds: 5             # at most: round 0 from nominal on a few windows, then every window until stable
+rounds: 8             # at most: round 0 from nominal on a few windows, then every window until stable
 seed: 0
 nthread: null         # rollout threads; null: all cores
 report: true          # mujoco.sysid's HTML report of a few windows (sysid_report/report.html)

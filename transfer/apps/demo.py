@@ -6,11 +6,17 @@
 1. A tour: the LittleDog trot over one board of each terrain class, all boards at once
    (one environment per board, `Sim` with a terrain list): speed, distance and falls
    per board, `boards.png`.
-2. A short training run: PPO with DR (`train_dr`, `train_budget_s`) on the walk task.
-3. The held-out evaluation: the trot and the trained policy on every member of `target`
+2. A short training run: PPO with DR (`train_dr`, `train_budget_s`) on the walk task:
+   the method `dr`.
+3. The sysid loop (`sysid: true`, `sysid.demo`): the held-out robot recorded under the
+   standing excitation (60 s with sensor noise), its Params identified by `s2r sysid`,
+   and a policy trained as briefly under `dr=from_sysid` around the estimate: `sysid`.
+4. Rapid adaptation (`adapt_budget_s` > 0): `s2r train adapt=rma`, a privileged teacher
+   and the student that infers the latent from proprioceptive history: `adaptive`.
+5. The held-out evaluation: the trot and every trained policy on every member of `target`
    (littledog_b: unseen B boards at the LittleDog evaluation heights on a perturbed
    robot), `episodes` each, in one per-board table with 95% intervals; `report.md`.
-4. Residual dynamics: target logs under a DC-motor torque–speed line plus joint friction
+6. Residual dynamics: target logs under a DC-motor torque–speed line plus joint friction
    (no Param models it), a gated residual fitted on them, and its one-step and 1 s
    open-loop error against the nominal simulator on held-out logs.
 `results.json` holds the tour's `tour` rows and the evaluation's `rows`.
@@ -65,13 +71,28 @@ def main(cfg: DictConfig, out: Path) -> dict:
     plot_boards(rows, out / "boards.png")
     tour = {"rows": rows, "falls": falls, "speed_cm_s": float(np.mean([r["speed_cm_s"] for r in rows]))}
 
-    methods = {"trot": lambda g, m: hydra.utils.instantiate(cfg.controller, graph=g, model=m)}
-    trained = None
-    if cfg.train_budget_s > 0:
-        trained = _train(cfg, out / "policy")
-        methods["dr"] = policy_factory(out / "policy", Target.from_config(cfg.target))
-
     target = Target.from_config(cfg.target)
+    methods = {"trot": lambda g, m: hydra.utils.instantiate(cfg.controller, graph=g, model=m)}
+    trained: dict = {}
+    if cfg.train_budget_s > 0:
+        trained["dr"] = _train(cfg, out / "policy", [f"dr={cfg.train_dr}"])
+        methods["dr"] = policy_factory(out / "policy", target)
+    identified = None
+    if cfg.sysid and cfg.train_budget_s > 0:
+        from sysid.demo import summary as sysid_summary
+        from sysid.demo import sysid_demo
+
+        print(f"\nsystem identification: the {target.name} robot recorded under the standing excitation")
+        identified = sysid_demo(out / "sysid", graph.name, target.name, nthread=cfg.nthread)
+        print(sysid_summary(identified))
+        trained["sysid"] = _train(cfg, out / "policy_sysid", ["dr=from_sysid", f"sysid_result={identified['identified']}"])
+        methods["sysid"] = policy_factory(out / "policy_sysid", target)
+    if cfg.adapt_budget_s > 0:
+        trained["adaptive"] = _train(cfg, out / "policy_adaptive", [
+            f"dr={cfg.train_dr}", "adapt=rma", f"time_budget_s={cfg.adapt_budget_s}",
+            f"adapt.student.time_budget_s={cfg.adapt_student_budget_s}"])
+        methods["adaptive"] = policy_factory(out / "policy_adaptive", target)
+
     print(f"\nheld-out target {target.name}: {len(target.members)} members x {cfg.episodes} episodes, "
           f"methods {', '.join(methods)}")
     episodes = []
@@ -88,20 +109,20 @@ def main(cfg: DictConfig, out: Path) -> dict:
         residual = residual_demo(out / "residual", nthread=cfg.nthread)
         print(summary(residual))
     return {"robot": graph.name, "methods": list(methods), "tour": tour, "training": trained,
-            "residual": residual, **report}
+            "sysid": identified, "residual": residual, **report}
 
 
-def _train(cfg: DictConfig, run_dir: Path) -> dict:
-    """A short DR training run (the `train` config with the demo's overrides) into run_dir."""
+def _train(cfg: DictConfig, run_dir: Path, extra: list[str]) -> dict:
+    """A short training run (the `train` config, the demo's overrides, then extra) into run_dir."""
     from hydra import compose
 
     from policies.train_app import train_run
 
     run_dir.mkdir(parents=True, exist_ok=True)
-    overrides = [f"robot={cfg.robot.name}", f"dr={cfg.train_dr}", f"time_budget_s={cfg.train_budget_s}",
-                 f"seed={cfg.seed}", *cfg.train_overrides]
+    overrides = [f"robot={cfg.robot.name}", f"time_budget_s={cfg.train_budget_s}", f"seed={cfg.seed}",
+                 *cfg.train_overrides, *extra]
     train_cfg = compose(config_name="train", overrides=overrides)
-    print(f"\ntraining a {cfg.robot.name} policy with dr={cfg.train_dr} for {cfg.train_budget_s:g} s")
+    print(f"\ntraining a {cfg.robot.name} policy ({' '.join(extra)}) for {train_cfg.time_budget_s:g} s")
     (run_dir / "config.yaml").write_text(OmegaConf.to_yaml(train_cfg, resolve=False))
     result = train_run(train_cfg, run_dir)
     (run_dir / "results.json").write_text(json.dumps(result, indent=2, default=float))
