@@ -6,6 +6,7 @@ defaults:
   - _self_
 
 member: null          # one member of the target by name; null: every member
+floor: member         # member: on the member's board; flat: the member's robot on the flat floor (what s2r sysid replays on)
 episodes: 5           # per member (one Sim of this many environments)
 duration_s: null      # episode length [s]; null: the target's duration_s
 out: null             # the log; null: <run dir>/rollouts.mcap

@@ -19,6 +19,8 @@ episode. `last_obs` is what the actor saw last.
 from __future__ import annotations
 
 import json
+import logging
+import zipfile
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -30,6 +32,8 @@ from tensordict import TensorDict
 from robots.errors import UserError
 from robots.graph import BodyGraph
 from transfer.tasks.walk import WalkLayout, WalkTask, proprio
+
+log = logging.getLogger(__name__)
 
 
 @dataclass
@@ -81,10 +85,17 @@ class PolicyController:
 
 
 def latest_checkpoint(run_dir: Path) -> Path:
-    """The model_<iteration>.pt with the highest iteration in run_dir."""
+    """The complete model_<iteration>.pt with the highest iteration in run_dir.
+
+    A run killed while torch.save was writing leaves a truncated file (a zip without its
+    central directory): it is skipped with a warning, and the one before it is used.
+    """
     ckpts = sorted(Path(run_dir).glob("model_*.pt"), key=lambda p: int(p.stem.split("_")[1]))
+    while ckpts and not zipfile.is_zipfile(ckpts[-1]):
+        log.warning("%s is incomplete (a run killed while saving it?); using the checkpoint before it", ckpts[-1])
+        ckpts.pop()
     if not ckpts:
-        raise UserError(f"{run_dir}: no checkpoint (model_*.pt); train first with `s2r train`")
+        raise UserError(f"{run_dir}: no complete checkpoint (model_*.pt); train first with `s2r train`")
     return ckpts[-1]
 
 

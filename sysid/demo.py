@@ -5,8 +5,8 @@
     result["identified"]      # identified.yaml, for dr=from_sysid sysid_result=...
     print(summary(result))    # one line per Param for the demo's output
 
-The held-out target plays the real robot. Its robot (the target's Params; the first
-member's board, on whose flat start zone it stands) is recorded under the standing
+The held-out target plays the real robot. Its robot (the first member's Params and
+actuators, on the flat floor: `floor=flat`, the world sysid replays in) is recorded under the standing
 multisine excitation for `episodes` x `duration_s` seconds with sensor noise, exactly as
 `s2r rollout` does, and `s2r sysid` (trajectory matching on `max_windows` windows of
 0.5 s, half of its default, for time) fits `params` to that log. The
@@ -14,7 +14,7 @@ demo then trains a policy under `dr=from_sysid` around the estimate and evaluate
 the held-out table beside the others. The command line equivalent:
 
     s2r rollout robot=littledog controller=excite controller.amplitude_rad=0.1 target=littledog_b \\
-        member=rocks_6.4 episodes=3 duration_s=20 noise.qpos_std=0.001 noise.qvel_std=0.02 out=target.mcap
+        member=rocks_6.4 floor=flat episodes=3 duration_s=20 noise.qpos_std=0.001 noise.qvel_std=0.02 out=target.mcap
     s2r sysid robot=littledog logs=[target.mcap] params=[...] max_windows=24
     s2r train robot=littledog dr=from_sysid sysid_result=outputs/sysid/<run>/identified.yaml
 """
@@ -53,7 +53,7 @@ def sysid_demo(out: Path, robot: str, target: str, params: Sequence[str] = PARAM
     member = next(iter(Target.from_config(target_cfg).members)).name
     rec = compose(config_name="rollout", overrides=[
         f"robot={robot}", "controller=excite", f"controller.amplitude_rad={amplitude_rad}", f"target={target}",
-        f"member={member}", f"episodes={episodes}", f"duration_s={duration_s}", f"noise.qpos_std={noise[0]}",
+        f"member={member}", "floor=flat", f"episodes={episodes}", f"duration_s={duration_s}", f"noise.qpos_std={noise[0]}",
         f"noise.qvel_std={noise[1]}", f"out={log_path}"])
     _with_nthread(rec, nthread)
     recorded = inspect.unwrap(rollout_app)(rec, out)  # the app's fn(cfg, out), not its Hydra main

@@ -315,3 +315,20 @@ def test_rollout_then_log_info_on_good_cut_and_foreign_files(tmp_path):
     bad = s2r("rollout", "controller=excite", "controller.band_hz=[1,80]", "target=littledog_actuators", cwd=tmp_path)
     assert bad.returncode == 1 and bad.stderr.strip().splitlines() == [
         "s2r: error: excitation band_hz [1.0, 80.0]: need 0 < low < high < 50 Hz (half the control rate of littledog)"]
+
+
+def test_rollout_on_the_flat_floor_keeps_the_members_robot_but_not_its_board(tmp_path):
+    from transfer.logs import read_log
+
+    for floor in ("member", "flat"):
+        r = s2r("rollout", "robot=littledog", "controller=excite", "target=littledog_b", "member=rocks_6.4",
+                f"floor={floor}", "episodes=1", "duration_s=0.5", f"out={floor}.mcap",
+                f"hydra.run.dir={tmp_path / floor}", cwd=tmp_path)
+        assert r.returncode == 0, r.stderr
+    board, flat = (read_log(tmp_path / f"{f}.mcap") for f in ("member", "flat"))
+    assert board.info[0].recording["terrain"]["kind"] == "rocks" and flat.info[0].recording["terrain"] is None
+    # the member's Params are in force on both floors (littledog_b: kp x 0.85)
+    assert board.episodes[0].meta.params["actuator/.*/kp"] == flat.episodes[0].meta.params["actuator/.*/kp"]
+    assert np.allclose(flat.episodes[0].meta.params["actuator/.*/kp"], 12.0 * 0.85)
+    bad = s2r("rollout", "target=littledog_b", "floor=lab", cwd=tmp_path)
+    assert bad.returncode == 1 and "floor=lab: unknown" in bad.stderr

@@ -6,6 +6,7 @@ import signal
 import subprocess
 import sys
 import time
+import zipfile
 from pathlib import Path
 
 import numpy as np
@@ -91,8 +92,9 @@ def test_killed_training_resumes_from_its_last_checkpoint(tmp_path):
         time.sleep(0.5)
     os.killpg(proc.pid, signal.SIGKILL)
     proc.wait()
-    done = sorted(int(p.stem.split("_")[1]) for p in tmp_path.glob("model_*.pt"))
-    assert len(done) >= 3, "training made no checkpoints before the kill"
+    # the kill may land inside torch.save: that file is incomplete and resume skips it
+    done = sorted(int(p.stem.split("_")[1]) for p in tmp_path.glob("model_*.pt") if zipfile.is_zipfile(p))
+    assert len(done) >= 2, "training made no checkpoints before the kill"
     res = _train(tmp_path, "resume=true", "max_iterations=2", "eval_every=2")
     assert res.returncode == 0, res.stderr[-2000:]
     assert f"resumed from model_{done[-1]}.pt at iteration {done[-1] + 1}" in res.stdout
@@ -125,3 +127,13 @@ def test_training_writes_results_and_the_onnx_export_matches_torch(tmp_path):
     jit = torch.jit.load(str(tmp_path / "export" / "policy.pt"))
     assert np.allclose(jit(obs).detach().numpy(), want, atol=1e-6)
     assert meta["joint_order"][0] == "FL_hip_abd" and meta["control_rate_hz"] == 100.0
+
+
+def test_latest_checkpoint_skips_a_file_cut_off_while_saving(tmp_path):
+    from policies.controller import latest_checkpoint
+
+    for it in (4, 9):
+        torch.save({"it": it}, tmp_path / f"model_{it}.pt")
+    whole = (tmp_path / "model_9.pt").read_bytes()
+    (tmp_path / "model_12.pt").write_bytes(whole[: len(whole) // 2])  # killed mid-write
+    assert latest_checkpoint(tmp_path).name == "model_9.pt"

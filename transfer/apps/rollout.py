@@ -16,6 +16,8 @@ normal forces [N], after any sensors of the model. Sensors do not change the dyn
 `actuator_force` and `sensordata` of row t are those of state t under command t (a
 forward pass before each step, as sysid's recorder does), so one row belongs together.
 `controller.base=fixed` records with the trunk welded in the air (transfer.excitation).
+`floor=flat` records the member's robot (Params, actuators) on the flat floor instead of
+its board: the world `s2r sysid` replays its windows in.
 
 Each episode's metadata holds the Params of the member in force, read back from the sim
 (`sim.read(address)`) so that identification can report the truth, and `recording` holds
@@ -47,6 +49,7 @@ from transfer.sim import Sim
 from transfer.targets import Member, Target, perturb_initial_state
 
 log = logging.getLogger(__name__)
+FLOORS = ("member", "flat")
 
 TOUCH_SITE_SCALE = 1.2
 _FREE, _BALL = mujoco.mjtJoint.mjJNT_FREE.value, mujoco.mjtJoint.mjJNT_BALL.value
@@ -65,6 +68,9 @@ def main(cfg: DictConfig, out: Path) -> dict:
     episodes, seed = int(cfg.episodes), int(cfg.seed)
     noise = {"qpos_std": float(cfg.noise.qpos_std), "qvel_std": float(cfg.noise.qvel_std)}
     base = cfg.controller.get("base", "standing")
+    floor = str(cfg.get("floor", "member"))
+    if floor not in FLOORS:
+        raise UserError(f"floor={floor}: unknown; floor=member (the member's board) or floor=flat (the flat floor)")
     start, rows = time.perf_counter(), 0
     with LogWriter(path, float_dtype=np.dtype(cfg.log.float_dtype), flush_every_s=float(cfg.log.flush_every_s),
                    view_hz=float(cfg.log.view_hz)) as writer:
@@ -72,7 +78,8 @@ def main(cfg: DictConfig, out: Path) -> dict:
             variant = with_touch_sensors(member.robot_variant(graph))
             if base == "fixed":
                 variant = fixed_base(variant)
-            sim = Sim(variant, episodes, terrain=member.terrain, nthread=cfg.nthread, seed=seed * 1000 + k,
+            terrain = None if floor == "flat" else member.terrain
+            sim = Sim(variant, episodes, terrain=terrain, nthread=cfg.nthread, seed=seed * 1000 + k,
                       reset_hooks=[perturb_initial_state(target.perturbation)])
             if member.values:
                 sim.apply(member.pset)
@@ -80,7 +87,7 @@ def main(cfg: DictConfig, out: Path) -> dict:
             recording = {"member": member.name, "sim_seed": seed * 1000 + k, "noise": noise, "base": base,
                          "controller": OmegaConf.to_container(cfg.controller, resolve=True),
                          "actuators": member.actuators, "perturbation": dataclasses.asdict(target.perturbation),
-                         "terrain": None if member.terrain is None else dataclasses.asdict(member.terrain)}
+                         "terrain": None if terrain is None else dataclasses.asdict(terrain)}
             ids = [writer.begin_episode(_meta(sim, variant, member, target, controller, seed, e),
                                         {**recording, "env": e}, columns(sim.model)) for e in range(episodes)]
             rows += record(sim, controller, int(round(duration / sim.dt)), writer, ids, noise,

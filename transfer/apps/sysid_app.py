@@ -107,6 +107,11 @@ def read_logs(paths: list[str], robot: str, needs: list[str]) -> list:
     for p in paths:
         contents = read_log(p, robot=robot, require=needs, signals=["actuator_force"])
         episodes.extend(contents.episodes)
+        boards = sorted({str(t.get("kind")) for t in (i.recording.get("terrain") for i in contents.info)
+                         if isinstance(t, dict) and t.get("kind") not in (None, "flat")})
+        if boards:
+            log.warning("%s was recorded on %s board(s); sysid replays it on the robot's flat floor, so contacts "
+                        "will not match (record with `s2r rollout ... floor=flat`)", p, ", ".join(boards))
     if not episodes:
         raise UserError(f"the logs {paths} hold no episodes")
     return episodes
