@@ -8,14 +8,15 @@
 The held-out target plays the real robot. Its robot (the first member's Params and
 actuators, on the flat floor: `floor=flat`, the world sysid replays in) is recorded under the standing
 multisine excitation for `episodes` x `duration_s` seconds with sensor noise, exactly as
-`s2r rollout` does, and `s2r sysid` (trajectory matching on `max_windows` windows of
-0.5 s, half of its default, for time) fits `params` to that log. The
+`s2r rollout` does (0.05 rad: at 0.1 rad the feet slip on littledog_b's 0.7 friction,
+which no window replay follows), and `s2r sysid` (trajectory matching on `max_windows` windows of
+0.5 s, two thirds of its default, for time) fits `params` to that log. The
 demo then trains a policy under `dr=from_sysid` around the estimate and evaluates it on
 the held-out table beside the others. The command line equivalent:
 
-    s2r rollout robot=littledog controller=excite controller.amplitude_rad=0.1 target=littledog_b \\
+    s2r rollout robot=littledog controller=excite target=littledog_b \\
         member=rocks_6.4 floor=flat episodes=3 duration_s=20 noise.qpos_std=0.001 noise.qvel_std=0.02 out=target.mcap
-    s2r sysid robot=littledog logs=[target.mcap] params=[...] max_windows=24
+    s2r sysid robot=littledog logs=[target.mcap] params=[...] max_windows=32
     s2r train robot=littledog dr=from_sysid sysid_result=outputs/sysid/<run>/identified.yaml
 """
 
@@ -39,8 +40,8 @@ held-out targets set the ground's and the feet's together)."""
 
 
 def sysid_demo(out: Path, robot: str, target: str, params: Sequence[str] = PARAMS, episodes: int = 3,
-               duration_s: float = 20.0, amplitude_rad: float = 0.1, noise=(0.001, 0.02),
-               max_windows: int = 24, nthread: int | None = None) -> dict:
+               duration_s: float = 20.0, amplitude_rad: float = 0.05, noise=(0.001, 0.02),
+               max_windows: int = 32, nthread: int | None = None) -> dict:
     """Record, identify; the sysid results plus `log`, `identified` and `seconds`."""
     from transfer.apps.rollout import main as rollout_app
     from transfer.apps.sysid_app import main as sysid_app
