@@ -27,6 +27,7 @@ import logging
 import time
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 from omegaconf import DictConfig, OmegaConf
@@ -148,7 +149,7 @@ class _Curriculum:
         self.env, self.full = env, env.dr
         self.state = CurriculumState(env.dr.curriculum)
         self.rng = np.random.default_rng(seed + 104729)
-        self._boards = None
+        self._boards: Any = None  # the TerrainTerm the boards were drawn from
         self._apply()
 
     @staticmethod
