@@ -11,7 +11,8 @@ which writes them to MCAP instead): row t holds the state at time[t] and ctrl[t]
 applied from time[t] to time[t+1]; `actuator_force[t]` is the torque at that instant
 (state t, command t: a forward pass before the step, which leaves the trajectory
 bit-identical), so (q, v, a, tau) of one row belong together. White Gaussian sensor
-noise is added to the logged qpos and qvel only (free-joint quaternions renormalized);
+noise is added to the logged qpos and qvel only (orientations turned by a rotation vector
+of the same std per axis, `transfer.spatial.noisy_qpos`);
 the controller and the simulation see the true state. `meta.params` holds the values in
 force of every address in `truth`, read back from the simulation.
 
@@ -30,6 +31,7 @@ import numpy as np
 from transfer.episodes import Controller
 from transfer.rollouts import Episode, EpisodeMeta
 from transfer.sim import Sim
+from transfer.spatial import noisy_qpos
 
 _FREE = mujoco.mjtJoint.mjJNT_FREE.value
 
@@ -89,8 +91,5 @@ def record(
 
 
 def _noisy_qpos(model: mujoco.MjModel, qpos: np.ndarray, std: float, rng: np.random.Generator) -> np.ndarray:
-    out = qpos + std * rng.standard_normal(qpos.shape)
-    for j in np.flatnonzero(model.jnt_type == _FREE):
-        quat = slice(model.jnt_qposadr[j] + 3, model.jnt_qposadr[j] + 7)
-        out[:, quat] /= np.linalg.norm(out[:, quat], axis=1, keepdims=True)
-    return out
+    quats = [slice(int(model.jnt_qposadr[j]) + 3, int(model.jnt_qposadr[j]) + 7) for j in np.flatnonzero(model.jnt_type == _FREE)]
+    return noisy_qpos(qpos, quats, std, rng)

@@ -332,3 +332,17 @@ def test_rollout_on_the_flat_floor_keeps_the_members_robot_but_not_its_board(tmp
     assert np.allclose(flat.episodes[0].meta.params["actuator/.*/kp"], 12.0 * 0.85)
     bad = s2r("rollout", "target=littledog_b", "floor=lab", cwd=tmp_path)
     assert bad.returncode == 1 and "floor=lab: unknown" in bad.stderr
+
+
+def test_orientation_noise_is_a_rotation_of_the_stated_std_per_axis():
+    from transfer.spatial import noisy_qpos, quat_mul
+
+    rng = np.random.default_rng(0)
+    q0 = np.tile([0.0, 0.0, 0.1, np.cos(0.3), 0.0, 0.0, np.sin(0.3)], (20000, 1))
+    noisy = noisy_qpos(q0, [slice(3, 7)], 0.01, rng)
+    assert np.allclose(np.linalg.norm(noisy[:, 3:7], axis=1), 1.0)
+    assert abs(np.std(noisy[:, :3] - q0[:, :3]) - 0.01) < 3e-4
+    conj = q0[:, 3:7] * np.array([1.0, -1.0, -1.0, -1.0])
+    turn = quat_mul(conj, noisy[:, 3:7])  # body-frame rotation from the true to the logged orientation
+    angle_axis = 2.0 * turn[:, 1:] * np.sign(turn[:, :1])  # small angles: rotation vector
+    assert np.allclose(np.std(angle_axis, axis=0), 0.01, rtol=0.03)  # 1 std per axis, not 2

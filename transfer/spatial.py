@@ -24,3 +24,34 @@ def yaw(q: np.ndarray) -> np.ndarray:
     """Heading angle [rad] of the body x axis in the world xy plane."""
     w, x, y, z = q[:, 0], q[:, 1], q[:, 2], q[:, 3]
     return np.arctan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
+
+
+def quat_mul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Hamilton products a ⊗ b of (n, 4) quaternions wxyz."""
+    aw, ax, ay, az = a[:, 0], a[:, 1], a[:, 2], a[:, 3]
+    bw, bx, by, bz = b[:, 0], b[:, 1], b[:, 2], b[:, 3]
+    return np.stack([aw * bw - ax * bx - ay * by - az * bz, aw * bx + ax * bw + ay * bz - az * by,
+                     aw * by - ax * bz + ay * bw + az * bx, aw * bz + ax * by - ay * bx + az * bw], axis=1)
+
+
+def rotvec_to_quat(w: np.ndarray) -> np.ndarray:
+    """(n, 3) rotation vectors [rad] -> (n, 4) unit quaternions wxyz."""
+    angle = np.linalg.norm(w, axis=1, keepdims=True)
+    half = 0.5 * angle
+    scale = np.where(angle > 1e-12, np.sin(half) / np.maximum(angle, 1e-300), 0.5)
+    return np.concatenate([np.cos(half), w * scale], axis=1)
+
+
+def noisy_qpos(qpos: np.ndarray, quats: list[slice], std: float, rng: np.random.Generator) -> np.ndarray:
+    """qpos (n, nq) plus white sensor noise of std in every coordinate's own units.
+
+    Positions and hinge angles get N(0, std²); each quaternion in `quats` is turned by a
+    rotation vector of N(0, std²) per axis [rad] (in the body frame), so "std" means the same
+    for an orientation as for a hinge. Perturbing the four components and renormalizing
+    instead would give 2 std per axis.
+    """
+    out = qpos + rng.normal(0.0, std, qpos.shape)
+    for q in quats:
+        turn = rotvec_to_quat(rng.normal(0.0, std, (len(qpos), 3)))
+        out[:, q] = quat_mul(qpos[:, q], turn)
+    return out

@@ -23,7 +23,8 @@ Each episode's metadata holds the Params of the member in force, read back from 
 (`sim.read(address)`) so that identification can report the truth, and `recording` holds
 the rest: member, env, sim seed, noise, the controller config, actuator overrides,
 terrain. `noise.qpos_std` / `noise.qvel_std` add Gaussian noise to the logged qpos/qvel
-only (the controller sees the true state); quaternions are renormalized. An episode
+only (the controller sees the true state); orientations are turned by a rotation vector of
+that std per axis (`transfer.spatial.noisy_qpos`). An episode
 whose simulation diverges ends with its last good row (a warning says so).
 """
 
@@ -46,6 +47,7 @@ from transfer.excitation import EditedGraph, fixed_base
 from transfer.logs import FREE_SUFFIXES, LogWriter
 from transfer.rollouts import EpisodeMeta
 from transfer.sim import Sim
+from transfer.spatial import noisy_qpos
 from transfer.targets import Member, Target, perturb_initial_state
 
 log = logging.getLogger(__name__)
@@ -130,10 +132,8 @@ def record(sim: Sim, controller, steps: int, writer: LogWriter, ids: list[int], 
         # together (a forward pass leaves the trajectory bit-identical, delays included)
         sim.ctrl[:] = ctrl
         sim.batch.forward()
-        qpos = sim.qpos + rng.normal(0.0, noise["qpos_std"], sim.qpos.shape) if noise["qpos_std"] else sim.qpos
+        qpos = noisy_qpos(sim.qpos, quats, noise["qpos_std"], rng) if noise["qpos_std"] else sim.qpos
         qvel = sim.qvel + rng.normal(0.0, noise["qvel_std"], sim.qvel.shape) if noise["qvel_std"] else sim.qvel
-        for q in quats if noise["qpos_std"] else ():
-            qpos[:, q] /= np.linalg.norm(qpos[:, q], axis=1, keepdims=True)
         row = {"time": sim.time, "qpos": qpos, "qvel": qvel, "ctrl": ctrl, "actuator_force": force}
         if sensors is not None:
             row["sensordata"] = sensors
