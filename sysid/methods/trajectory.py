@@ -20,7 +20,8 @@ together), inside the prior ranges. In rounds:
    steps around the continuous value, the other Params profiled out linearly:
    `sysid.methods.delay`), the other Params refit;
 2. the same again (the states re-linearized at the better values), until a round
-   moves no Param by more than half its interval (`CONVERGED`), at most `rounds`.
+   moves no Param by more than half its interval (`CONVERGED`) while the states' step no
+   longer lowers the residual (`SETTLED`), at most `rounds`.
 
 Measured (LittleDog standing, 0.1 rad multisine, 1 mrad / 0.02 rad/s noise, 10 s):
 without the state marginalization, damping and armature come out doubled and kp, mass
@@ -60,7 +61,11 @@ COARSE_WINDOWS = 16
 MISFIT = 1.3
 """A fit whose residual rms exceeds this many noise stds gets a warning about its intervals."""
 CONVERGED = 0.5
-"""Rounds stop once one moves no Param by more than this fraction of its 95 % interval."""
+"""Rounds stop once one moves no Param by more than this fraction of its 95 % interval ..."""
+SETTLED = 0.01
+"""... and the window states' step no longer lowers the residual by this fraction: the
+Params can sit still for a round or two while the states are still settling (LM stalls
+where the Params trade off) and then move again, several intervals on LittleDog."""
 SEARCH_STEPS = 4
 """After the joint fit with continuous delays, whole steps are searched this far either side."""
 LM_OPTIONS = {"x_scale": "jac", "mu_min": 1e-4, "mu_max": 1e5, "mu_factor": 10.0, "xtol": 1e-6}
@@ -120,6 +125,7 @@ def fit_trajectory(
     # then every window: states move, delays snap to whole steps, the rest refits
     replay = Replay(problem, nthread)
     profiles: dict = {}
+    rms_last = np.inf
     for round_ in range(1, max(rounds, 2)):
         before = dict(numbers)
         with clock(f"round {round_} states"):
@@ -139,7 +145,9 @@ def fit_trajectory(
                                  "numbers": dict(numbers)})
         log.info("round %d/%d (%d windows): rms %.3g noise std before it, Params moved %.2g intervals, %.0f s",
                  round_, max(rounds, 2) - 1, len(replay.windows), states["rms_before"], moved, time.perf_counter() - t0)
-        if stable and moved < CONVERGED:
+        settled = states["rms_before"] > (1.0 - SETTLED) * rms_last
+        rms_last = states["rms_before"]
+        if stable and moved < CONVERGED and settled:
             break
     with clock("intervals"):
         if delays:  # the profiles at the final values
