@@ -17,6 +17,8 @@ calibration:
   duration_s: 3.5
   dr_episodes: 64    # fresh draws of the run's training DR, flat ground
   member_episodes: 4 # per target member
+  correlation_episodes: 96   # other fresh training-DR draws: the estimator's error correlations
+  coupled: 0.5       # |correlation| >= this couples two Params' open intervals (estimates.intervals)
 latency:
   duration_s: 8.0
   jump_s: 4.0        # the Params jump from nominal at this time [s]

@@ -120,3 +120,27 @@ def test_intervals_that_reach_the_training_support_are_open_beyond_it():
     assert cal["per_param"]["a"]["coverage"] == 1.0 and cal["per_param"]["c"]["coverage"] == 1.0
     assert cal["per_param"]["b"]["coverage"] == 0.0  # 0.5 is 5 sigma from an interior estimate
     assert cal["coverage_gaussian"] == 0.0 and abs(cal["open_intervals"] - 2 / 3) < 1e-12
+
+
+def test_an_open_interval_opens_those_of_params_whose_errors_correlate_with_it():
+    # errors of a and b go together (a heavier trunk read as stiffer servos), c's against a's, d's alone
+    rng = np.random.default_rng(1)
+    n = 4000
+    common, own = rng.normal(size=(n, 1)), rng.normal(size=(n, 4))
+    err = np.hstack([common, common, -common, np.zeros((n, 1))]) * 0.8 + own * 0.6
+    truth = np.zeros((n, 4))
+    trace = estimates.EstimateTrace(np.array([1.0]), err[None], np.ones((1, n, 4)), np.zeros((1, n, 2)),
+                                    np.ones((1, n), bool))
+    corr = estimates.error_correlation(trace, truth, 1.0)
+    assert corr[0, 1] > 0.5 and corr[0, 2] < -0.5 and abs(corr[0, 3]) < 0.1
+    signs = estimates.coupling_signs(corr)
+    assert signs[0, 1] == 1 and signs[0, 2] == -1 and signs[0, 3] == 0 and signs[0, 0] == 0
+    # a at the top edge (truth may lie beyond): b's truth may lie above its estimate, c's below, d's anywhere
+    mean, std = np.array([[0.9, -0.5, 0.5, 0.0]]), np.full((1, 4), 0.1)
+    lo, hi = estimates.intervals(mean, std, 1.0, signs)
+    assert hi[0, 0] == np.inf and hi[0, 1] == np.inf and np.isfinite(lo[0, 1])
+    assert lo[0, 2] == -np.inf and np.isfinite(hi[0, 2])
+    assert np.isfinite(lo[0, 3]) and np.isfinite(hi[0, 3])
+    # nothing at an edge: coupling changes nothing
+    lo2, hi2 = estimates.intervals(mean * 0.1, std, 1.0, signs)
+    assert np.all(np.isfinite(lo2)) and np.all(np.isfinite(hi2))

@@ -76,3 +76,25 @@ def teacher_task(info):
     import hydra
 
     return hydra.utils.instantiate(info["task"])
+
+
+def test_calibration_couples_open_intervals_and_never_loses_coverage_by_it(run, tmp_path):
+    from hydra import initialize_config_module
+    from omegaconf import OmegaConf
+
+    from transfer.adapt.study import _calibration
+
+    cfg = OmegaConf.create({"seed": 0, "targets": ["littledog_extrap"],
+                            "calibration": {"at_s": 0.4, "duration_s": 0.5, "dr_episodes": 4, "member_episodes": 2,
+                                            "correlation_episodes": 6, "coupled": 0.5}})
+    with initialize_config_module("configs", version_base=None):
+        res = _calibration(cfg, load_robot("littledog"), run, tmp_path)
+    corr = np.array(res["error_correlation"]["matrix"])
+    labels = res["error_correlation"]["labels"]
+    assert corr.shape == (len(labels), len(labels)) and np.allclose(corr, corr.T, atol=1e-3)
+    for a, b, r in res["error_correlation"]["coupled"]:  # only strong correlations couple
+        assert abs(r) >= 0.5 and a != b
+    for source in ("training DR (fresh)", "littledog_extrap"):
+        c = res[source]
+        assert c["episodes"] > 0 and c["coverage"] >= c["coverage_uncoupled"] >= 0.0  # coupling only opens
+    assert (tmp_path / "calibration.json").is_file()

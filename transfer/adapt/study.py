@@ -18,6 +18,9 @@ against dr and against oracle, episodes of all members pooled.
 
 The online estimator (`calibration`): coverage of its 95 % intervals at
 `calibration.at_s`, on fresh draws of the run's training DR and on every target member.
+The intervals open past the training support they reach, and open the intervals of the
+Params whose errors correlate with that one's (|r| >= `calibration.coupled`, measured on
+`correlation_episodes` other training-DR draws; `estimates.intervals`).
 Latency (`latency`): from the nominal robot, each jump's ParameterSet is applied at
 `jump_s`; the settling time of the jumped Param's estimate and of the latent ẑ
 (`transfer.adapt.estimates.settling`), over the episodes that did not fall.
@@ -140,12 +143,21 @@ def format_pooled(pooled: list[dict], tests: list[dict]) -> str:
 
 
 def format_estimator(result: dict) -> str:
-    lines = ["online estimator: coverage of the 95 % intervals, open past the training support they reach "
-             "(plain μ ± 1.96 σ; share of open intervals; episodes)"]
+    lines = ["online estimator: coverage of the 95 % intervals, open past the training support they reach and "
+             "coupled through the estimator's error correlations (without coupling; plain μ ± 1.96 σ; share of "
+             "open intervals; episodes)"]
+    corr = result["calibration"].get("error_correlation", {})
+    if corr:
+        pairs = ", ".join(f"{a}~{b} {r:+.2f}" for a, b, r in corr["coupled"]) or "none"
+        lines.append(f"  coupled (|r| >= {corr['threshold']:g}): {pairs}")
     for source, c in result["calibration"].items():
+        if source == "error_correlation":
+            continue
         per = "  ".join(f"{k} {100 * v['coverage']:.0f}%" for k, v in c["per_param"].items())
         cov = "-" if c["coverage"] is None else f"{100 * c['coverage']:.1f}%"
         gauss = "-" if c.get("coverage_gaussian") is None else f"{100 * c['coverage_gaussian']:.1f}%"
+        if c.get("coverage_uncoupled") is not None:
+            gauss = f"{100 * c['coverage_uncoupled']:.1f}%; {gauss}"
         opened = "-" if c.get("open_intervals") is None else f"{100 * c['open_intervals']:.0f}% open"
         lines.append(f"  {source:22s} {cov:>6s} ({gauss}; {opened}; {c['episodes']} ep)   {per}")
     lines.append("adaptation latency after a mid-episode jump (median settling time of the estimate / of ẑ)")
@@ -183,10 +195,21 @@ def _calibration(cfg: DictConfig, graph, run: Path, out: Path) -> dict:
     c = cfg.calibration
     res = {}
     dr = build_dr(OmegaConf.load(run / "config.yaml").dr)
-    sim = Sim(graph, int(c.dr_episodes), seed=int(cfg.seed) + 777,
-              reset_hooks=[*dr.reset_hooks(), perturb_initial_state(Perturbation())], step_hooks=dr.step_hooks())
-    trace = estimates.estimate_trace(sim, make(graph, sim.model, (0.10, 0.0)), actor, float(c.duration_s))
-    res["training DR (fresh)"] = estimates.calibration(trace, layout.observe(sim), float(c.at_s), layout.labels, 1.0)
+    def dr_trace(episodes: int, seed: int):
+        sim = Sim(graph, episodes, seed=seed, reset_hooks=[*dr.reset_hooks(), perturb_initial_state(Perturbation())],
+                  step_hooks=dr.step_hooks())
+        return estimates.estimate_trace(sim, make(graph, sim.model, (0.10, 0.0)), actor, float(c.duration_s)), sim
+
+    # the estimator's error correlations, on training-DR episodes of their own
+    trace, sim = dr_trace(int(c.correlation_episodes), int(cfg.seed) + 555)
+    corr = estimates.error_correlation(trace, layout.observe(sim), float(c.at_s))
+    coupling = estimates.coupling_signs(corr, float(c.coupled))
+    res["error_correlation"] = {"labels": layout.labels, "matrix": corr.round(3).tolist(), "threshold": float(c.coupled),
+                                "coupled": [[layout.labels[i], layout.labels[j], float(corr[i, j])]
+                                            for i, j in zip(*np.nonzero(np.triu(coupling)))]}
+    trace, sim = dr_trace(int(c.dr_episodes), int(cfg.seed) + 777)
+    res["training DR (fresh)"] = estimates.calibration(trace, layout.observe(sim), float(c.at_s), layout.labels, 1.0,
+                                                       coupling)
     for name in cfg.targets:
         target = Target.from_config(compose(config_name="eval", overrides=[f"robot={graph.name}", f"target={name}"]).target)
         cover = []
@@ -199,7 +222,7 @@ def _calibration(cfg: DictConfig, graph, run: Path, out: Path) -> dict:
             trace = estimates.estimate_trace(sim, make(variant, sim.model, (target.command_speed_cm_s / 100, 0.0)),
                                              actor, float(c.duration_s), ground=member.terrain is not None)
             cover.append(estimates.calibration(trace, layout.of_parameter_set(sim.model, member.pset),
-                                               float(c.at_s), layout.labels, 1.0))
+                                               float(c.at_s), layout.labels, 1.0, coupling))
         res[name] = _merge(cover, layout.labels)
     (out / "calibration.json").write_text(json.dumps(res, indent=1))
     return res
@@ -215,7 +238,8 @@ def _merge(parts: list[dict], labels: list[str]) -> dict:
         return sum(wi * p[key] for wi, p in zip(w, parts) if p[key] is not None) if n else None
 
     return {"episodes": n, "coverage": pooled("coverage"), "coverage_gaussian": pooled("coverage_gaussian"),
-            "open_intervals": pooled("open_intervals"), "per_param": per, "members": parts}
+            "coverage_uncoupled": pooled("coverage_uncoupled"), "open_intervals": pooled("open_intervals"),
+            "per_param": per, "members": parts}
 
 
 def _latency(cfg: DictConfig, graph, run: Path) -> dict:
