@@ -126,3 +126,22 @@ def test_trajectory_starts_where_asked(arm):
     est = fit_trajectory(problem, np.random.default_rng(0), nthread=1, rounds=2, start={"actuator/.*/kp": 16.0})
     assert est.report["rounds"][0]["numbers"]["actuator/.*/kp"] == pytest.approx(17.0, rel=0.01)
     assert dataclasses.asdict(est.params["actuator/.*/kp"])["truth"] == 17.0
+
+
+def test_damped_state_steps_run_from_gauss_newton_to_short_steps():
+    """On a linear window the first candidate is the exact minimizer; more damping, shorter steps."""
+    from sysid.methods.shooting import _damped_steps
+
+    rng = np.random.default_rng(0)
+    sens, r, prior = rng.normal(size=(40, 6)) * 3.0, rng.normal(size=40) * 5.0, rng.normal(size=6)
+
+    def cost(dd):
+        return float(np.sum((r + sens @ dd) ** 2) + np.sum((prior + dd) ** 2))
+
+    steps = _damped_steps(sens, r, prior)
+    exact = -np.linalg.lstsq(np.vstack([sens, np.eye(6)]), np.concatenate([r, prior]), rcond=None)[0]
+    np.testing.assert_allclose(steps[0], exact, atol=1e-9)
+    norms = [np.linalg.norm(s) for s in steps[:-1]]
+    assert all(a > b for a, b in zip(norms, norms[1:]))  # the damping path shortens the step
+    assert all(cost(s) < cost(np.zeros(6)) for s in steps)  # and every candidate is a descent step
+    np.testing.assert_allclose(steps[-1], steps[0] / 2)

@@ -1,6 +1,6 @@
 """Window initial states as nuisance unknowns: logged states are noisy too.
 
-    recentre(replay, numbers)        # one Gauss-Newton step per window, then project
+    recentre(replay, numbers)        # damped Gauss-Newton steps per window, then project
 
 A window replayed from a logged state starts from that state's sensor noise: a joint
 1 mrad off is a torque kick through the servo, a base 1 mm low a contact transient,
@@ -15,13 +15,14 @@ marginalized out, in the linearized (variable-projection) form:
     r~_w = (I - Q_w Q_w^T) [r_w(theta); d_w],   Q_w = orthonormal basis of [S_w; I]
 
 which is min over the state correction of |r_w + S_w dd|^2 + |d_w + dd|^2. `recentre` also
-takes that Gauss-Newton step on each window's state (kept only if it lowers the
-window's cost), so the next linearization is about a better estimate, and down-weights
-windows the model cannot follow; the trajectory fit alternates it with fitting the
-Params. Taking the step before the Params are roughly right lets the states absorb the
-model's error (4-8 noise stds of correction in a probe, and damping at its bound), so
-the first round only projects. Cost: 2 nv + 1 rollouts of each window per call, all
-candidates of a window in one `mujoco.rollout` call.
+moves each window's state towards that minimum (up to `INNER` chord steps on S_w, each
+the best of a Levenberg-Marquardt damping path, kept only if it lowers the window's
+cost), so the next linearization is about a better estimate, and down-weights windows
+the model cannot follow; the trajectory fit alternates it with fitting the Params.
+Taking the step before the Params are roughly right lets the states absorb the model's
+error (4-8 noise stds of correction in a probe, and damping at its bound), so the first
+round only projects. Cost: 2 nv + 1 rollouts of each window per call for S_w, and
+5 per chord step, all candidates of a window in one `mujoco.rollout` call.
 """
 
 from __future__ import annotations
@@ -37,6 +38,10 @@ from sysid.methods.replay import Replay
 
 STEP = 0.5
 """Finite-difference step in units of the sensor noise (a secant over the noise scale)."""
+INNER = 3
+"""Chord steps per window and call: with one, the states of the acceptance run were still
+settling after seven rounds (replay rms 1.96, 1.22, 1.11, 1.087 noise std at the true Params)
+and the Params drifted with them."""
 ROBUST = 1.5
 """Windows whose marginal residual rms exceeds this many times the median are down-weighted."""
 
@@ -52,12 +57,34 @@ def perturb(model: mujoco.MjModel, state: np.ndarray, delta: np.ndarray) -> np.n
     return out
 
 
-def recentre(replay: Replay, numbers: Mapping[str, float], step: float = STEP, move: bool = True) -> dict[str, float]:
+DAMPING = (0.0, 1.0, 10.0, 100.0)
+"""Levenberg-Marquardt damping of the state steps tried at once, relative to the mean
+curvature tr(S^T S) / n; the Gauss-Newton step (0) is also tried at half length."""
+
+
+def _damped_steps(sens: np.ndarray, r: np.ndarray, prior: np.ndarray) -> list[np.ndarray]:
+    """Candidate state steps dd (noise units) minimizing |r + S dd|^2 + |prior + dd|^2 + lambda |dd|^2.
+
+    A path from the Gauss-Newton step to short gradient-like steps: where a contact makes
+    or breaks, the Gauss-Newton step can jump to a far worse basin (17 noise stds of
+    correction in one window of the acceptance logs, at 2.4 times the cost a short step reaches).
+    """
+    n = sens.shape[1]
+    hess = sens.T @ sens + np.eye(n)
+    grad = sens.T @ r + prior
+    scale = float(np.trace(hess)) / n
+    steps = [-np.linalg.solve(hess + lam * scale * np.eye(n), grad) for lam in DAMPING]
+    return steps + [steps[0] / 2]
+
+
+def recentre(replay: Replay, numbers: Mapping[str, float], step: float = STEP, move: bool = True,
+             inner: int = INNER) -> dict[str, float]:
     """Step every window's initial state, set its projection and its weight (module docstring).
 
-    A state step is kept only if it lowers the window's cost |r|^2 + |d|^2 (else halved,
-    twice, else dropped): where a contact makes or breaks, the linearization can point
-    far off. Then each window's weight: 1, or (c / rms)^2 for a window whose marginal
+    Up to `inner` Gauss-Newton steps per window, all on the sensitivities of the first
+    (chord steps: one rollout per trial, not 2 nv + 1); each is kept only if it lowers the
+    window's cost |r|^2 + |d|^2 (the best of the step, its half and its quarter), else the
+    window stops: where a contact makes or breaks, the linearization can point far off. Then each window's weight: 1, or (c / rms)^2 for a window whose marginal
     residual rms exceeds c = ROBUST times the median (a Cauchy-like window weight), so
     that windows the model cannot follow (a slip the nuisance step cannot undo) do not
     pull the Params.
@@ -88,18 +115,20 @@ def recentre(replay: Replay, numbers: Mapping[str, float], step: float = STEP, m
         sens = (rows[1:] - r0).T / step  # (L, n): r(d + dd) ~ r0 + sens dd
         design = np.vstack([sens, eye])
         r_now = r0
-        if move:
-            dd = -np.linalg.lstsq(design, np.concatenate([r0, prior]), rcond=None)[0]
-            cost = r0 @ r0 + prior @ prior
-            for _ in range(3):
-                trial = perturb(model, base, dd * replay.sigma)
-                r_try = errors([trial])[0]
-                if r_try @ r_try + (prior + dd) @ (prior + dd) < cost:
-                    replay.states[i], replay.prior[i], r_now = trial, prior + dd, r_try
-                    break
-                dd = dd / 2
-        basis = np.linalg.qr(design)[0]
+        for _ in range(inner if move else 0):
+            # a chord step: the sensitivities of the first linearization, the residual of now
+            now, prior = replay.states[i], replay.prior[i]
+            steps = _damped_steps(sens, r_now, prior)
+            trials = [perturb(model, now, dd * replay.sigma) for dd in steps]
+            r_try = errors(trials)
+            costs = [r @ r + (prior + dd) @ (prior + dd) for dd, r in zip(steps, r_try)]
+            k = int(np.argmin(costs))
+            if costs[k] >= (1.0 - 1e-4) * (r_now @ r_now + prior @ prior):
+                break
+            replay.states[i], replay.prior[i], r_now = trials[k], prior + steps[k], r_try[k]
+        basis, tri = np.linalg.qr(design)
         replay.basis[i] = basis
+        replay.logdet[i] = 2.0 * float(np.sum(np.log(np.abs(np.diag(tri)))))
         b = np.concatenate([r_now, replay.prior[i]])
         marginal.append(float(np.sqrt(np.mean((b - basis @ (basis.T @ b)) ** 2))))
         before.append(np.mean(r0**2))

@@ -15,18 +15,25 @@ together), inside the prior ranges. In rounds:
    control history read with linear interpolation, a smooth stand-in for MuJoCo's
    zero-order hold), so that delays, gains and inertia are fitted together: a delay
    searched alone, at wrong gains, lands steps away and drags the rest with it;
-1. on every window: each window's state takes a Gauss-Newton step towards the data
-   (its prior the logged state), delays snap to whole physics steps (a search of the
-   steps around the continuous value, the other Params profiled out linearly:
-   `sysid.methods.delay`), the other Params refit;
+1. on every window: each window's state takes damped Gauss-Newton steps towards the
+   data (its prior the logged state; `sysid.methods.shooting`), delays snap to whole
+   physics steps (a search of the steps around the continuous value, the other Params
+   profiled out linearly: `sysid.methods.delay`), the other Params refit: LM, then up to
+   `GN_STEPS` Gauss-Newton steps on central secants with a line search, which take the
+   Params down the narrow valleys where LM's regularized steps stall;
 2. the same again (the states re-linearized at the better values), until a round
    moves no Param by more than half its interval (`CONVERGED`) while the states' step no
    longer lowers the residual (`SETTLED`), at most `rounds`.
 
 Measured (LittleDog standing, 0.1 rad multisine, 1 mrad / 0.02 rad/s noise, 10 s):
 without the state marginalization, damping and armature come out doubled and kp, mass
-+8 %; with round 0's delay searched at nominal gains, 20 % biases; as here, all seven
-Params of the issue within 1 % and inside their intervals.
++8 %; with round 0's delay searched at nominal gains, 20 % biases. On 60 s logs what
+limits the Params is the window states: a state step that jumps to a worse basin where
+a contact makes or breaks (17 noise stds of correction in one window, at 2.4 times the
+cost a short step reaches) pulls the Params several intervals off (damping +6 %, kp and
+mass +0.25 %); with the damped steps that window replays to the noise and the same fit
+gives 6 of 7 intervals holding the truth. Windows left in a worse basin at the truth than
+at the estimate remain the limit (see the README's acceptance table).
 
 Before fitting, every Param is perturbed across its range on a few windows: one that
 changes no replayed signal at all (a foot's friction on a robot that touches nothing)
@@ -68,6 +75,12 @@ Params can sit still for a round or two while the states are still settling (LM 
 where the Params trade off) and then move again, several intervals on LittleDog."""
 SEARCH_STEPS = 4
 """After the joint fit with continuous delays, whole steps are searched this far either side."""
+GN_STEPS = 4
+"""Gauss-Newton steps after each round's Levenberg-Marquardt fit (`_gauss_newton`) ..."""
+GN_GAIN = 1e-5
+"""... while one lowers |r|^2 by at least this fraction of it. LM's regularized steps stall in
+the Params' valleys (four rounds at damping -6.4 % in the acceptance run, then a jump to
+-1.1 %); one full step on central secants reaches the valley floor."""
 LM_OPTIONS = {"x_scale": "jac", "mu_min": 1e-4, "mu_max": 1e5, "mu_factor": 10.0, "xtol": 1e-6}
 """mujoco.minimize.least_squares settings. Column-scaled steps ("jac"), so the scaled
 Hessian has a unit diagonal: its default regularizer ladder (1e-6 to 1e8 by 10^0.1)
@@ -137,7 +150,8 @@ def fit_trajectory(
         with clock(f"round {round_} fit"):
             if smooth:
                 numbers, iters, half = _least_squares(replay, numbers, smooth, max_iters)
-                report["iterations"] += iters
+                numbers, gn, _ = _gauss_newton(replay, numbers, smooth)
+                report["iterations"] += iters + gn
                 # how far the round moved each Param, in units of its (Gauss-Newton) interval
                 moved = max(abs(numbers[a] - before[a]) / max(h, 1e-300) for a, h in half.items())
         stable = all(numbers[a] == before[a] for a in delays)
@@ -208,6 +222,40 @@ def _least_squares(replay: Replay, numbers: dict[str, float], free: list[str], m
     var = sigma2 * np.diag(np.linalg.pinv(jac.T @ jac))
     half = {a: 1.96 * float(np.sqrt(max(v, 0.0))) * replay.problem.param(a).scale for a, v in zip(free, var)}
     return replay.numbers(opt), iters, half
+
+
+def _gauss_newton(replay: Replay, numbers: dict[str, float], free: list[str],
+                  steps: int = GN_STEPS) -> tuple[dict[str, float], int, dict[str, float]]:
+    """(numbers, steps taken, {address: 95 % half-width}) of Gauss-Newton on central secants.
+
+    Each step solves the column-scaled linear least squares for the full step, clipped to
+    the box, tries it at full, half, quarter, eighth and sixteenth length in one batch of
+    rollouts and keeps the best; it stops at the first step that lowers |r|^2 by less than
+    GN_GAIN of it. The half-widths are the Gauss-Newton ones of the last Jacobian.
+    """
+    pdict = replay.parameters(numbers, free)
+    lower, upper = pdict.get_bounds()
+    x = pdict.as_vector()
+    r = replay.residual(pdict, x[:, None])[:, 0]
+    cost, taken = float(r @ r), 0
+    for _ in range(steps):
+        jac = replay.jacobian(pdict, x)
+        norms = np.linalg.norm(jac, axis=0)
+        norms[norms == 0] = 1.0
+        step = -np.linalg.lstsq(jac / norms, r, rcond=1e-10)[0] / norms
+        trials = np.stack([np.clip(x + step / 2**k, lower, upper) for k in range(5)], axis=1)
+        res = replay.residual(pdict, trials)
+        costs = np.einsum("nk,nk->k", res, res)
+        best = int(np.argmin(costs))
+        if costs[best] >= (1.0 - GN_GAIN) * cost:
+            break
+        x, r, cost, taken = trials[:, best], res[:, best], float(costs[best]), taken + 1
+    pdict.update_from_vector(x)
+    sigma2 = cost / max(jac.shape[0] - jac.shape[1], 1)
+    var = sigma2 * np.diag(np.linalg.pinv(jac.T @ jac))
+    half = {a: 1.96 * float(np.sqrt(max(v, 0.0))) * replay.problem.param(a).scale for a, v in zip(free, var)}
+    log.debug("Gauss-Newton: %d steps, |r|^2 %.6g", taken, cost)
+    return replay.numbers(pdict), taken, half
 
 
 def _smooth_estimates(problem: SysidProblem, replay: Replay, numbers: dict[str, float],
