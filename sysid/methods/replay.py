@@ -75,8 +75,6 @@ class Replay:
         """Per window, an orthonormal basis of the directions to project out, or None."""
         self.prior: list[np.ndarray] = [np.zeros(2 * model.nv) for _ in self.windows]
         """Per window, (estimated - logged initial state) / noise, in velocity coordinates."""
-        self.logdet: list[float] = [0.0] * len(self.windows)
-        """Per window, log det(S^T S + I) of its state sensitivities S (`shooting`)."""
         self.weight: list[float] = [1.0] * len(self.windows)
         """Per window, the weight of its residual (robust down-weighting, `shooting`)."""
         self.smooth_delay = False

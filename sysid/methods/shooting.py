@@ -81,10 +81,11 @@ def recentre(replay: Replay, numbers: Mapping[str, float], step: float = STEP, m
              inner: int = INNER) -> dict[str, float]:
     """Step every window's initial state, set its projection and its weight (module docstring).
 
-    Up to `inner` Gauss-Newton steps per window, all on the sensitivities of the first
-    (chord steps: one rollout per trial, not 2 nv + 1); each is kept only if it lowers the
-    window's cost |r|^2 + |d|^2 (the best of the step, its half and its quarter), else the
-    window stops: where a contact makes or breaks, the linearization can point far off. Then each window's weight: 1, or (c / rms)^2 for a window whose marginal
+    Up to `inner` Gauss-Newton steps per window, all on the sensitivities at its current
+    state (chord steps: one rollout per trial, not 2 nv + 1); each is the best of a damping
+    path (`_damped_steps`) and kept only if it lowers the window's cost |r|^2 + |d|^2, else
+    the window stops: where a contact makes or breaks, the linearization can point far off.
+    Then each window's weight: 1, or (c / rms)^2 for a window whose marginal
     residual rms exceeds c = ROBUST times the median (a Cauchy-like window weight), so
     that windows the model cannot follow (a slip the nuisance step cannot undo) do not
     pull the Params.
@@ -126,9 +127,8 @@ def recentre(replay: Replay, numbers: Mapping[str, float], step: float = STEP, m
             if costs[k] >= (1.0 - 1e-4) * (r_now @ r_now + prior @ prior):
                 break
             replay.states[i], replay.prior[i], r_now = trials[k], prior + steps[k], r_try[k]
-        basis, tri = np.linalg.qr(design)
+        basis = np.linalg.qr(design)[0]
         replay.basis[i] = basis
-        replay.logdet[i] = 2.0 * float(np.sum(np.log(np.abs(np.diag(tri)))))
         b = np.concatenate([r_now, replay.prior[i]])
         marginal.append(float(np.sqrt(np.mean((b - basis @ (basis.T @ b)) ** 2))))
         before.append(np.mean(r0**2))
