@@ -32,8 +32,8 @@ limits the Params is the window states: a state step that jumps to a worse basin
 a contact makes or breaks (17 noise stds of correction in one window, at 2.4 times the
 cost a short step reaches) pulls the Params several intervals off (damping +6 %, kp and
 mass +0.25 %); with the damped steps that window replays to the noise and the same fit
-gives 6 of 7 intervals holding the truth. Windows left in a worse basin at the truth than
-at the estimate remain the limit (see the README's acceptance table).
+gives all seven within 0.8 % and inside their intervals. Windows left in a worse basin
+at the truth than at the estimate remain the limit (see the README's acceptance table).
 
 Before fitting, every Param is perturbed across its range on a few windows: one that
 changes no replayed signal at all (a foot's friction on a robot that touches nothing)
@@ -80,7 +80,8 @@ GN_STEPS = 4
 GN_GAIN = 1e-5
 """... while one lowers |r|^2 by at least this fraction of it. LM's regularized steps stall in
 the Params' valleys (four rounds at damping -6.4 % in the acceptance run, then a jump to
--1.1 %); one full step on central secants reaches the valley floor."""
+-1.1 %; without these steps the seed-7 log's fit still moved 5 intervals at the round
+limit). Gauss-Newton alone, without LM first, stalls too (damping 9 % off)."""
 LM_OPTIONS = {"x_scale": "jac", "mu_min": 1e-4, "mu_max": 1e5, "mu_factor": 10.0, "xtol": 1e-6}
 """mujoco.minimize.least_squares settings. Column-scaled steps ("jac"), so the scaled
 Hessian has a unit diagonal: its default regularizer ladder (1e-6 to 1e8 by 10^0.1)
@@ -150,7 +151,7 @@ def fit_trajectory(
         with clock(f"round {round_} fit"):
             if smooth:
                 numbers, iters, half = _least_squares(replay, numbers, smooth, max_iters)
-                numbers, gn, _ = _gauss_newton(replay, numbers, smooth)
+                numbers, gn = _gauss_newton(replay, numbers, smooth)
                 report["iterations"] += iters + gn
                 # how far the round moved each Param, in units of its (Gauss-Newton) interval
                 moved = max(abs(numbers[a] - before[a]) / max(h, 1e-300) for a, h in half.items())
@@ -225,13 +226,13 @@ def _least_squares(replay: Replay, numbers: dict[str, float], free: list[str], m
 
 
 def _gauss_newton(replay: Replay, numbers: dict[str, float], free: list[str],
-                  steps: int = GN_STEPS) -> tuple[dict[str, float], int, dict[str, float]]:
-    """(numbers, steps taken, {address: 95 % half-width}) of Gauss-Newton on central secants.
+                  steps: int = GN_STEPS) -> tuple[dict[str, float], int]:
+    """(numbers, steps taken) of Gauss-Newton on central secants.
 
     Each step solves the column-scaled linear least squares for the full step, clipped to
     the box, tries it at full, half, quarter, eighth and sixteenth length in one batch of
     rollouts and keeps the best; it stops at the first step that lowers |r|^2 by less than
-    GN_GAIN of it. The half-widths are the Gauss-Newton ones of the last Jacobian.
+    GN_GAIN of it.
     """
     pdict = replay.parameters(numbers, free)
     lower, upper = pdict.get_bounds()
@@ -251,11 +252,8 @@ def _gauss_newton(replay: Replay, numbers: dict[str, float], free: list[str],
             break
         x, r, cost, taken = trials[:, best], res[:, best], float(costs[best]), taken + 1
     pdict.update_from_vector(x)
-    sigma2 = cost / max(jac.shape[0] - jac.shape[1], 1)
-    var = sigma2 * np.diag(np.linalg.pinv(jac.T @ jac))
-    half = {a: 1.96 * float(np.sqrt(max(v, 0.0))) * replay.problem.param(a).scale for a, v in zip(free, var)}
     log.debug("Gauss-Newton: %d steps, |r|^2 %.6g", taken, cost)
-    return replay.numbers(pdict), taken, half
+    return replay.numbers(pdict), taken
 
 
 def _smooth_estimates(problem: SysidProblem, replay: Replay, numbers: dict[str, float],
