@@ -50,6 +50,20 @@ def test_exact_model_replays_noiseless_log_to_rounding_with_delay(arm, arm_log):
     assert np.abs(replay.residual(replay.parameters(wrong, []))).max() > 1.0
 
 
+def test_jacobian_leaves_the_parameters_where_they_were(arm, arm_log):
+    """mujoco.sysid's residual moves its ParameterDict to each column; the Jacobian puts it back."""
+    problem = build_problem(arm, [arm_log], list(ARM_TRUTH), window_s=0.3)
+    replay = Replay(problem)
+    free = [a for a in ARM_TRUTH if "delay" not in a]
+    pdict = replay.parameters(ARM_TRUTH, free)
+    x = pdict.as_vector().copy()
+    before = replay.residual(pdict)
+    jac = replay.jacobian(pdict)
+    assert jac.shape == (len(before), len(free)) and np.abs(jac).max() > 0
+    assert np.array_equal(pdict.as_vector(), x)
+    assert np.array_equal(replay.residual(pdict), before)
+
+
 def test_delay_of_a_whole_number_of_steps_replays_exactly_on_littledog():
     """0.012 s = 6 steps at 2 ms: float rounding mixes 6 and 7 steps; the replay matches it."""
     ep = record_littledog({"actuator/.*/delay": 0.012}, 2.0, SensorNoise())

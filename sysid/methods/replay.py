@@ -118,7 +118,7 @@ class Replay:
         tiny step swings by 10x between step sizes (armature 160 to 5000 in a probe), taking
         the optimizer's steps and the intervals with it. Forward (p rollouts, given the
         residual r at x) for the optimizer's steps, central (2p) for intervals; one-sided
-        at a bound.
+        at a bound. pdict keeps the values x.
         """
         x = pdict.as_vector() if x is None else np.asarray(x, float).reshape(-1)
         lower, upper = pdict.get_bounds()
@@ -128,14 +128,17 @@ class Replay:
         idx = np.arange(p)
         up, down = np.repeat(x[:, None], p, axis=1), np.repeat(x[:, None], p, axis=1)
         up[idx, idx], down[idx, idx] = hi, lo
-        if central or r is None:
-            res = self.residual(pdict, np.hstack([up, down]))
-            return (res[:, :p] - res[:, p:]) / (hi - lo)
-        moved = np.where(hi > x, hi, lo)
-        cols = np.repeat(x[:, None], p, axis=1)
-        cols[idx, idx] = moved
-        res = self.residual(pdict, cols)
-        return (res - np.asarray(r).reshape(-1, 1)) / (moved - x)
+        try:
+            if central or r is None:
+                res = self.residual(pdict, np.hstack([up, down]))
+                return (res[:, :p] - res[:, p:]) / (hi - lo)
+            moved = np.where(hi > x, hi, lo)
+            cols = np.repeat(x[:, None], p, axis=1)
+            cols[idx, idx] = moved
+            res = self.residual(pdict, cols)
+            return (res - np.asarray(r).reshape(-1, 1)) / (moved - x)
+        finally:  # mujoco.sysid's residual leaves pdict at its last column
+            pdict.update_from_vector(x)
 
     def build_model(self, pdict, spec: mujoco.MjSpec | None = None) -> mujoco.MjModel:
         """mujoco.sysid BuildModelFn: the problem's model with every Param's value written."""
