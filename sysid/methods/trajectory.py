@@ -32,14 +32,21 @@ limits the Params is the window states: a state step that jumps to a worse basin
 a contact makes or breaks (17 noise stds of correction in one window, at 2.4 times the
 cost a short step reaches) pulls the Params several intervals off (damping +6 %, kp and
 mass +0.25 %); with the damped steps that window replays to the noise and the same fit
-gives all seven within 0.8 % and inside their intervals. Windows left in a worse basin
-at the truth than at the estimate remain the limit (see the README's acceptance table).
+gives all seven within 0.8 % and inside their intervals. What remains is the
+objective's roughness at the intervals' scale (contact onsets and stick-slip a physics
+step earlier or later: a jump of 2 noise variances for 0.001 % of kp) and its flat
+valleys, where the optimizer stops anywhere: across sensor-noise draws the estimates
+spread about 4 times wider than the intervals say (the README's table of draws).
 
 Before fitting, every Param is perturbed across its range on a few windows: one that
 changes no replayed signal at all (a foot's friction on a robot that touches nothing)
 cannot be informed by these logs, which is a UserError, not a flag. Intervals and flags:
-`sysid.identifiability`, from the Jacobian at the optimum; they describe the noise, so
-a fit that cannot replay the logs to about the noise (rms > `MISFIT`) is warned about.
+`sysid.identifiability`, from the Jacobian at the optimum, then each interval widened to
+the Param's profile-likelihood interval (`sysid.methods.profile`: the other Params
+refitted, where the cost rises by chi2(1)), which follows the curved, rough valleys the
+Jacobian's curvature does not see; the estimate moves to the lowest point the profiles
+reach, and a Param whose profile interval is wide or open is flagged. They describe the
+noise, so a fit that cannot replay the logs to about the noise (rms > `MISFIT`) is warned about.
 """
 
 from __future__ import annotations
@@ -58,7 +65,7 @@ from robots.errors import UserError
 from sysid.backend import mujoco_sysid
 from sysid.estimate import Estimate, ParamEstimate
 from sysid.identifiability import assess
-from sysid.methods import delay, shooting
+from sysid.methods import delay, profile, shooting
 from sysid.methods.replay import Replay, _quiet_absl
 from sysid.problem import SysidProblem
 
@@ -168,9 +175,11 @@ def fit_trajectory(
         if delays:  # the profiles at the final values
             numbers, profiles = delay.search(replay, numbers, smooth, around=SEARCH_STEPS)
         params: dict[str, ParamEstimate] = {}
-        r = replay.residual(replay.parameters(numbers, []))
         if smooth:
-            params.update(_smooth_estimates(problem, replay, numbers, smooth, rel_ci))
+            smooth_params, report["profile"] = _smooth_estimates(problem, replay, numbers, smooth, rel_ci)
+            params.update(smooth_params)
+            numbers.update({a: pe.value for a, pe in smooth_params.items()})
+        r = replay.residual(replay.parameters(numbers, []))
         for address, prof in profiles.items():
             params[address] = delay.delay_estimate(problem, address, prof, "trajectory")
     report.update(rms_end=_rms(r), residual_rows=len(r), runtime_s=time.perf_counter() - t0,
@@ -257,29 +266,56 @@ def _gauss_newton(replay: Replay, numbers: dict[str, float], free: list[str],
 
 
 def _smooth_estimates(problem: SysidProblem, replay: Replay, numbers: dict[str, float],
-                      free: list[str], rel_ci: float) -> dict[str, ParamEstimate]:
+                      free: list[str], rel_ci: float) -> tuple[dict[str, ParamEstimate], dict]:
+    """Estimates of the smooth Params: Wald flags and half-widths, widened to the profile intervals.
+
+    The estimate moves to the lowest point the profiles found (the optimizer stops on the
+    cost's rough floor; `sysid.methods.profile`). Returns the estimates and a report.
+    """
     pdict = replay.parameters(numbers, free)
     x = pdict.as_vector()
     lower, upper = pdict.get_bounds()
-    r = replay.residual(pdict)
-    jac = replay.jacobian(pdict)
+    r = replay.residual(pdict, x[:, None])[:, 0]
+    jac = replay.jacobian(pdict, x)
     lengths = [w.rows * 2 * problem.model.nv + (0 if b is None else b.shape[1]) for w, b in zip(replay.windows, replay.basis)]
     clusters = np.repeat(np.arange(len(lengths)), lengths)
     nuisance = sum(0 if b is None else b.shape[1] for b in replay.basis)
     verdicts = assess(jac, r, x, lower, upper, free, np.ones(len(free)), clusters, rel_ci,
                       mujoco_sysid().calculate_intervals, nuisance)
+    s2 = float(r @ r) / max(len(r) - len(free) - nuisance, 1)
+    cov = s2 * np.linalg.pinv(jac.T @ jac)
+    wald = 1.96 * np.sqrt(np.maximum(np.diag(cov), 0.0))
+    half = np.array([v.half_width for v in verdicts])
+    inflate = np.where(wald > 0, (np.where(np.isfinite(half), half, wald) / np.maximum(wald, 1e-300)) ** 2, 1.0)
+    t0 = time.perf_counter()
+    prof = profile.profile(replay, pdict, x, jac, r, cov, s2, inflate)
+    moved = not np.array_equal(prof.best_x, x)
+    report = {"profile_s": time.perf_counter() - t0, "profile_cost_drop": float(r @ r) / s2 - prof.best_cost,
+              "profile_moved": {a: float((b - xi) * problem.param(a).scale) for a, b, xi in zip(free, prof.best_x, x)}}
+    log.info("profile intervals in %.0f s%s", report["profile_s"],
+             f"; a lower point {report['profile_cost_drop']:.2g} noise variances down, the estimate moves there"
+             if moved else "")
     out = {}
-    for address, v, xi in zip(free, verdicts, x):
+    for i, (address, v) in enumerate(zip(free, verdicts)):
         fp = problem.param(address)
+        xi = prof.best_x[i]
         value = float(xi * fp.scale)
-        half = float(v.half_width * fp.scale)
-        ci = (max(value - half, fp.lower), min(value + half, fp.upper)) if np.isfinite(half) else (fp.lower, fp.upper)
+        lo_x = min(prof.lower[i], xi - half[i]) if np.isfinite(half[i]) else -np.inf
+        hi_x = max(prof.upper[i], xi + half[i]) if np.isfinite(half[i]) else np.inf
+        ci = (max(lo_x * fp.scale, fp.lower), min(hi_x * fp.scale, fp.upper))
+        identifiable, note = v.identifiable, v.note
+        ref = max(abs(xi), 0.1) * fp.scale
+        reach = max(value - ci[0], ci[1] - value)
+        if identifiable and not (np.isfinite(lo_x) and np.isfinite(hi_x)):
+            identifiable, note = False, "profile interval open: the cost never rises enough within its prior range"
+        elif identifiable and reach > rel_ci * ref:
+            identifiable, note = False, f"95% profile interval reaches {100 * reach / ref:.3g}% from its value"
         out[address] = ParamEstimate(
-            address=address, value=value, ci=(float(ci[0]), float(ci[1])), identifiable=v.identifiable,
+            address=address, value=value, ci=(float(ci[0]), float(ci[1])), identifiable=identifiable,
             shared=fp.shared, nominal=fp.nominal_value, prior=(fp.lower, fp.upper), elements=fp.param.names,
-            method="trajectory", truth=problem.truth(address), note=v.note,
+            method="trajectory", truth=problem.truth(address), note=note,
         )
-    return out
+    return out, report
 
 
 def check_informative(problem: SysidProblem, numbers: Mapping[str, float], rng: np.random.Generator,
