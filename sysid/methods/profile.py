@@ -15,7 +15,7 @@ noise variance of the estimate's while kp moved 8 of its Gauss-Newton standard d
 The profile of Param i is traced from the estimate along the linearized profile
 direction cov[:, i] / sqrt(cov[i, i]), at `STEPS` marginal standard deviations either
 side; at each point the other Params take `GN_ITERS` Gauss-Newton chord steps (on the
-estimate's Jacobian, Param i held) with a short line search. Every point of every
+estimate's Jacobian, Param i held), each kept where it lowers the cost. Every point of every
 profile is rolled out in one batched call per iteration. An end of the interval is where
 the profile leaves `LEVEL` (chi-square, 1 dof, 95 %) times `inflate[i]` over
 the lowest cost found, linearly interpolated; `inflate` is the ratio of the
@@ -35,8 +35,9 @@ STEPS = (2.0, 4.0, 8.0, 16.0)
 """Profile points, in marginal Gauss-Newton standard deviations from the estimate."""
 GN_ITERS = 2
 """Gauss-Newton chord steps of the other Params at each profile point."""
-LENGTHS = (1.0, 0.5)
-"""Line search: the chord step at these fractions."""
+LENGTHS = (1.0,)
+"""Line search: the chord step at these fractions (adding 0.5 changed nothing on the
+acceptance log and cost 11 s of the 5-minute budget)."""
 LEVEL = float(scipy.stats.chi2.ppf(0.95, 1))
 """Rise of the cost (in noise variances) that ends a 95 % profile interval."""
 

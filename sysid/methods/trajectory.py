@@ -172,6 +172,9 @@ def fit_trajectory(
         if stable and moved < CONVERGED and settled:
             break
     with clock("intervals"):
+        # the states' projection linearized at the final values (the last round's is at the
+        # values before its fit), so the intervals and profiles see the final model
+        shooting.recentre(replay, numbers, move=False)
         if delays:  # the profiles at the final values
             numbers, profiles = delay.search(replay, numbers, smooth, around=SEARCH_STEPS)
         params: dict[str, ParamEstimate] = {}
