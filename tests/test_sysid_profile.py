@@ -57,17 +57,22 @@ def _costs(model, X):
     return np.einsum("nk,nk->k", r, r)
 
 
-def test_profile_interval_reaches_where_the_saturating_cost_levels_off():
-    model = _Saturating()
-    g0, g1 = np.meshgrid(np.linspace(0.8, 1.2, 401), np.linspace(0.8, 1.2, 401))  # step 0.001
-    grid = np.stack([g0.ravel(), g1.ravel()])
-    x = grid[:, int(np.argmin(_costs(model, grid)))]  # the least-squares point (what a fit returns)
+def _profile_at(model, x):
+    """(pdict, Gauss-Newton covariance, noise variance, Profile) of the fake at x."""
     pd = _Pdict(x, [-10, -10], [10, 10])
     r = model.residual(pd, x[:, None])[:, 0]
     jac = model.jacobian(x)
     s2 = float(r @ r) / (len(r) - 2)
     cov = s2 * np.linalg.inv(jac.T @ jac)
-    prof = profile.profile(model, pd, x, jac, r, cov, s2, np.ones(2))
+    return pd, cov, s2, profile.profile(model, pd, x, jac, r, cov, s2, np.ones(2))
+
+
+def test_profile_interval_reaches_where_the_saturating_cost_levels_off():
+    model = _Saturating()
+    g0, g1 = np.meshgrid(np.linspace(0.8, 1.2, 401), np.linspace(0.8, 1.2, 401))  # step 0.001
+    grid = np.stack([g0.ravel(), g1.ravel()])
+    x = grid[:, int(np.argmin(_costs(model, grid)))]  # the least-squares point (what a fit returns)
+    pd, cov, s2, prof = _profile_at(model, x)
     # the exact profile of x: y refitted (y = x minimizes its rows up to the noise), on a fine grid
     xs = np.linspace(x[0] - 0.5, x[0] + 0.5, 2001)
     rows = np.stack([xs, xs - model.e * np.mean(model.noise[model.n:])])
@@ -86,12 +91,7 @@ def test_a_param_the_cost_never_pins_has_an_open_profile_interval():
     model = _Saturating()
     model.amplitude /= 2.0  # now the cost of x levels off below LEVEL: no end on either side
     x = np.array([1.0, 1.0])
-    pd = _Pdict(x, [-10, -10], [10, 10])
-    r = model.residual(pd, x[:, None])[:, 0]
-    jac = model.jacobian(x)
-    s2 = float(r @ r) / (len(r) - 2)
-    cov = s2 * np.linalg.inv(jac.T @ jac)
-    prof = profile.profile(model, pd, x, jac, r, cov, s2, np.ones(2))
+    _, _, _, prof = _profile_at(model, x)
     assert prof.lower[0] == -np.inf and prof.upper[0] == np.inf
 
 

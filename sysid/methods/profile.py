@@ -73,7 +73,6 @@ def profile(replay, pdict, x: np.ndarray, jac: np.ndarray, r: np.ndarray, cov: n
     index = [(i, s, k) for i in range(p) for s in (1.0, -1.0) for k in range(len(steps))]
     fixed = np.array([i for i, _, _ in index])
     start = np.stack([x + s * steps[k] * cov[:, i] / max(sd[i], 1e-300) for i, s, k in index], axis=1)
-    start[fixed, np.arange(len(index))] = np.clip(start[fixed, np.arange(len(index))], lo_b[fixed], hi_b[fixed])
     pts = np.clip(start, lo_b[:, None], hi_b[:, None])
     res = replay.residual(pdict, pts)
     cost = np.einsum("nk,nk->k", res, res) / s2
