@@ -97,17 +97,15 @@ def profile(replay, pdict, x: np.ndarray, jac: np.ndarray, r: np.ndarray, cov: n
     best = int(np.argmin(cost))
     best_cost = min(c0, float(cost[best]))
     best_x = pts[:, best].copy() if cost[best] < c0 else x.copy()
-    rise = (cost - best_cost).reshape(p, 2, len(steps))
+    rise = (cost - best_cost).reshape(p, 2, len(steps))  # the order of `index`
+    moved = pts.reshape(p, p, 2, len(steps))  # [Param value, profile i, side, step]
     lower, upper = np.full(p, -np.inf), np.full(p, np.inf)
     for i in range(p):
         level = LEVEL * max(float(inflate[i]), 1.0)
-        ends = []
-        for side in range(2):
-            values = np.concatenate([[x[i]], pts[i, [m for m, (j, s, _) in enumerate(index) if j == i and
-                                                     (s > 0) == (side == 0)]]])
-            rises = np.concatenate([[c0 - best_cost], rise[i, side]])
-            ends.append(_crossing(values, rises, level))
-        upper[i], lower[i] = ends
+        upper[i], lower[i] = (
+            _crossing(np.concatenate([[x[i]], moved[i, i, side]]), np.concatenate([[c0 - best_cost], rise[i, side]]), level)
+            for side in range(2)
+        )
     # the interval always holds the estimate it is reported with
     lower, upper = np.minimum(lower, np.minimum(x, best_x)), np.maximum(upper, np.maximum(x, best_x))
     return Profile(lower, upper, best_x, best_cost, rise)
