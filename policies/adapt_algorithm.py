@@ -36,15 +36,17 @@ class LatentRegression(Distillation):
                  nll_weight: float = 1.0, action_weight: float = 0.0, privileged_group: str = "privileged"):
         if rnd_cfg is not None or symmetry_cfg is not None:
             raise ValueError("LatentRegression supports neither RND nor symmetry")
-        super().__init__(student, teacher, storage, num_learning_epochs, gradient_length, learning_rate,
-                         max_grad_norm, loss_type, optimizer, use_mixed_precision, device, multi_gpu_cfg,
-                         grad_reduce_bucket_mb)
+        super().__init__(student=student, teacher=teacher, storage=storage,
+                         num_learning_epochs=num_learning_epochs, gradient_length=gradient_length,
+                         learning_rate=learning_rate, max_grad_norm=max_grad_norm, loss_type=loss_type,
+                         optimizer=optimizer, use_mixed_precision=use_mixed_precision, device=device,
+                         multi_gpu_cfg=multi_gpu_cfg, grad_reduce_bucket_mb=grad_reduce_bucket_mb)
         self.num_mini_batches = int(num_mini_batches)
         self.latent_weight, self.nll_weight, self.action_weight = latent_weight, nll_weight, action_weight
         self.privileged_group = privileged_group
         self.last_losses: dict[str, float] = {}
 
-    def update(self) -> dict[str, float]:
+    def update(self) -> tuple[dict[str, float], dict[str, float]]:
         self.num_updates += 1
         obs = self.storage.observations.flatten(0, 1)
         with torch.no_grad():
@@ -80,7 +82,7 @@ class LatentRegression(Distillation):
                 count += 1
         self.storage.clear()
         self.last_losses = {k: v / max(count, 1) for k, v in sums.items()}
-        return self.last_losses
+        return self.last_losses, {"Optimizer/learning_rate": self.learning_rate}
 
     def load(self, loaded_dict: dict, load_cfg: dict | None, strict: bool) -> bool:
         from_rl = any("actor_state_dict" in key for key in loaded_dict)

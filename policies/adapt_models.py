@@ -47,8 +47,8 @@ class _ContextModel(MLPModel):
                  distribution_cfg: dict | None = None, latent_dim: int = 8, context_group: str = "privileged"):
         self.context_group = context_group
         self.latent_dim = int(latent_dim)
-        super().__init__(obs, obs_groups, obs_set, output_dim, hidden_dims, activation, obs_normalization,
-                         distribution_cfg)
+        super().__init__(obs, obs_groups, obs_set, output_dim, hidden_dims=hidden_dims, activation=activation,
+                         obs_normalization=obs_normalization, distribution_cfg=distribution_cfg)
 
     def _get_obs_dim(self, obs: TensorDict, obs_groups: dict[str, list[str]], obs_set: str) -> tuple[list[str], int]:
         groups = list(obs_groups[obs_set])
@@ -75,7 +75,7 @@ class _ContextModel(MLPModel):
     def as_jit(self) -> nn.Module:
         raise UserError(f"{type(self).__name__} cannot be exported yet; deploy it with PolicyController")
 
-    def as_onnx(self, verbose: bool) -> nn.Module:
+    def as_onnx(self) -> nn.Module:
         raise UserError(f"{type(self).__name__} cannot be exported yet; deploy it with PolicyController")
 
 
@@ -91,8 +91,9 @@ class TeacherModel(_ContextModel):
                  hidden_dims=(256, 256, 256), activation: str = "elu", obs_normalization: bool = False,
                  distribution_cfg: dict | None = None, latent_dim: int = 8, encoder_dims=(64, 32),
                  context_group: str = "privileged"):
-        super().__init__(obs, obs_groups, obs_set, output_dim, hidden_dims, activation, obs_normalization,
-                         distribution_cfg, latent_dim, context_group)
+        super().__init__(obs, obs_groups, obs_set, output_dim, hidden_dims=hidden_dims, activation=activation,
+                         obs_normalization=obs_normalization, distribution_cfg=distribution_cfg,
+                         latent_dim=latent_dim, context_group=context_group)
         self.encoder = MLP(self.context_dim, self.latent_dim, list(encoder_dims), activation)
         self.register_buffer("nominal_context", torch.zeros(self.context_dim))
 
@@ -123,8 +124,9 @@ class StudentModel(_ContextModel):
         self.context_mode = context
         self.history_len = int(history_len)
         self.param_dim = int(obs[privileged_group].shape[-1])
-        super().__init__(obs, obs_groups, obs_set, output_dim, hidden_dims, activation, obs_normalization,
-                         distribution_cfg, latent_dim, context_group)
+        super().__init__(obs, obs_groups, obs_set, output_dim, hidden_dims=hidden_dims, activation=activation,
+                         obs_normalization=obs_normalization, distribution_cfg=distribution_cfg,
+                         latent_dim=latent_dim, context_group=context_group)
         if self.context_dim != self.history_len * self.obs_dim:
             raise ValueError(f"StudentModel: history of width {self.context_dim} is not history_len "
                              f"{self.history_len} x the policy observation's {self.obs_dim}")

@@ -35,7 +35,17 @@ from omegaconf import DictConfig, OmegaConf
 
 from policies.controller import PolicyController
 from policies.nominal import evaluate_nominal
-from policies.training import TrainBudget, WalkCheck, make_runner, quiet, train, train_cfg
+from policies.training import (
+    TrainBudget,
+    WalkCheck,
+    completed_iterations,
+    load_checkpoint,
+    make_runner,
+    off_policy,
+    quiet,
+    train,
+    train_cfg,
+)
 from robots.errors import UserError
 from robots.graph import load_robot
 from transfer.adapt.privileged import PrivilegedParams
@@ -73,6 +83,8 @@ def train_adaptive(cfg: DictConfig, out: Path) -> dict:
     priv = env.privileged
     nominal_u = priv.of_parameter_set(env.sim.model, _empty_set())
     tcfg = train_cfg(cfg)
+    if off_policy(tcfg):
+        raise UserError(f"adapt={adapt['method']} distils a PPO teacher; use policy=ppo (not policy={cfg.policy.runner})")
     tcfg["actor"] = {**tcfg["actor"], "class_name": TEACHER, **adapt["teacher"]}
     tcfg["obs_groups"] = {"actor": ["policy", "privileged"], "critic": ["critic"]}
     teacher_dir = out / "teacher"
@@ -106,7 +118,7 @@ def train_adaptive(cfg: DictConfig, out: Path) -> dict:
 
     with quiet(out):
         srunner = DistillationRunner(env, scfg, log_dir=str(out), device="cpu")
-        srunner.load(str(teacher_ckpt))
+        load_checkpoint(srunner, teacher_ckpt)
     obs = env.get_observations()
     (out / "policy.json").write_text(json.dumps({
         "robot": graph.name, "dr": cfg.dr_name, "actor": student_cfg, "obs_groups": {"actor": ["policy", "history"]},
@@ -134,7 +146,6 @@ def _phase2(runner, env, graph, task, out: Path, student: dict, walk: WalkCheck,
         chunk = min(every, iterations - done)
         with quiet(out):
             runner.learn(chunk, init_at_random_ep_len=done == 0)
-        runner.current_learning_iteration += 1
         done += chunk
         losses = dict(runner.alg.last_losses)
         actor = runner.get_inference_policy()
@@ -142,7 +153,7 @@ def _phase2(runner, env, graph, task, out: Path, student: dict, walk: WalkCheck,
                               walk.episodes, walk.duration_s, seed)
         runner.alg.train_mode()
         wall = time.perf_counter() - t0
-        row = {"iteration": runner.current_learning_iteration, "wall_time_s": wall, **ev, **losses}
+        row = {"iteration": completed_iterations(runner), "wall_time_s": wall, **ev, **losses}
         history.append(row)
         print(f"student it {row['iteration']:5d}  latent loss {losses.get('latent', float('nan')):.4f}  Param RMSE "
               f"{losses.get('param_rmse', float('nan')):.3f}  nominal success {ev['success_rate']:4.0%}  speed "

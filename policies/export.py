@@ -20,6 +20,7 @@ import torch
 from omegaconf import DictConfig
 
 from policies.controller import deployed_checkpoint, load_actor
+from robots.errors import require
 from robots.graph import load_robot
 from robots.params import resolve
 from transfer.apps.common import hydra_app
@@ -42,12 +43,13 @@ def observation_layout(nu: int) -> list[dict]:
 
 
 def export(run_dir: Path, out: Path) -> dict:
+    require("onnx", "export", "ONNX export")
     actor, info = load_actor(run_dir)
     graph = load_robot(info["robot"])
     model = compile_world(graph, None)
     layout = WalkLayout.from_model(graph, model)
     out.mkdir(parents=True, exist_ok=True)
-    onnx_model = actor.as_onnx(verbose=False)  # type: ignore[operator]
+    onnx_model = actor.as_onnx()  # type: ignore[operator]
     onnx_model.eval()
     torch.onnx.export(onnx_model, onnx_model.get_dummy_inputs(), str(out / "policy.onnx"), export_params=True,
                       opset_version=18, input_names=onnx_model.input_names, output_names=onnx_model.output_names,

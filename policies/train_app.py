@@ -31,7 +31,16 @@ import torch
 from omegaconf import DictConfig
 
 from policies.controller import latest_checkpoint
-from policies.training import TrainBudget, WalkCheck, make_runner, train, train_cfg
+from policies.training import (
+    TrainBudget,
+    WalkCheck,
+    completed_iterations,
+    load_checkpoint,
+    make_runner,
+    off_policy,
+    train,
+    train_cfg,
+)
 from robots.graph import load_robot
 from transfer.apps.common import hydra_app, terrain_spec, to_dict
 from transfer.dr import build_dr
@@ -51,7 +60,8 @@ def build_env(cfg: DictConfig, graph, seed: int) -> LocomotionEnv:
     elif terrain is not None:
         boards = terrain
     return LocomotionEnv(graph, task, int(cfg.num_envs), dr=dr, terrain=boards, seed=seed,
-                         nthread=cfg.nthread, history_len=int(cfg.history_len), residual=cfg.get("residual"))
+                         nthread=cfg.nthread, history_len=int(cfg.history_len), residual=cfg.get("residual"),
+                         final_obs=off_policy(train_cfg(cfg)))
 
 
 def train_run(cfg: DictConfig, out: Path) -> dict:
@@ -69,9 +79,8 @@ def train_run(cfg: DictConfig, out: Path) -> dict:
     runner = make_runner(env, train_cfg(cfg), out, graph.name, cfg.dr_name, task_cfg)
     if cfg.resume:
         ckpt = latest_checkpoint(out)
-        runner.load(str(ckpt))
-        runner.current_learning_iteration += 1
-        print(f"resumed from {ckpt.name} at iteration {runner.current_learning_iteration}")
+        load_checkpoint(runner, ckpt)
+        print(f"resumed from {ckpt.name} at iteration {completed_iterations(runner)}")
     budget = TrainBudget(int(cfg.max_iterations), float(cfg.time_budget_s), int(cfg.eval_every))
     walk = WalkCheck(int(cfg.eval_episodes), float(cfg.eval_duration_s), tuple(cfg.walk_command),
                      float(cfg.walk_success_rate))

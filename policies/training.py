@@ -56,11 +56,21 @@ class WalkCheck:
     stop_when_walking: bool = False
 
 
+RUNNERS = ("OnPolicyRunner", "OffPolicyRunner")
+"""rsl_rl runners a policy config may name (`runner:`): PPO on-policy, SAC off-policy."""
+
+
 def train_cfg(cfg: DictConfig) -> dict:
     out = OmegaConf.to_container(cfg.policy, resolve=True)
     assert isinstance(out, dict)
     out.setdefault("multi_gpu", None)
+    out.setdefault("runner", "OnPolicyRunner")
     return out
+
+
+def off_policy(tcfg: dict) -> bool:
+    """Whether the learner needs the env's final observations (`extras["final_obs"]`)."""
+    return tcfg.get("runner") == "OffPolicyRunner"
 
 
 @contextlib.contextmanager
@@ -71,42 +81,76 @@ def quiet(out: Path):
 
 
 def make_runner(env, tcfg: dict, out: Path, robot: str, dr: str, task_cfg: dict):
-    from rsl_rl.runners import OnPolicyRunner
+    import rsl_rl.runners
 
+    from robots.errors import UserError, did_you_mean
+
+    name = tcfg.get("runner", "OnPolicyRunner")
+    if name not in RUNNERS:
+        raise UserError(f"policy.runner={name!r}{did_you_mean(name, RUNNERS)}; use one of {', '.join(RUNNERS)}")
     with quiet(out):
-        runner = OnPolicyRunner(env, tcfg, log_dir=str(out), device="cpu")
+        runner = getattr(rsl_rl.runners, name)(env, tcfg, log_dir=str(out), device="cpu")
     obs = env.get_observations()
     (out / "policy.json").write_text(json.dumps({
-        "robot": robot, "dr": dr, "actor": tcfg["actor"], "obs_groups": tcfg["obs_groups"],
+        "robot": robot, "dr": dr, "algorithm": tcfg["algorithm"]["class_name"], "actor": tcfg["actor"],
+        "obs_groups": tcfg["obs_groups"],
         "obs_dims": {k: int(v.shape[1]) for k, v in obs.items()}, "num_actions": env.num_actions,
         "task": task_cfg,
     }, indent=2))
     return runner
 
 
+def completed_iterations(runner) -> int:
+    """How many learning iterations the runner has run (rsl_rl 6 counts the last one's index, None before any)."""
+    it = runner.current_learning_iteration
+    return 0 if it is None else int(it) + 1
+
+
+def load_checkpoint(runner, path: Path) -> None:
+    """Load a checkpoint into the runner without unpickling code (rsl_rl's own `load` uses weights_only=False).
+
+    Raises:
+        UserError: the file is not a checkpoint of tensors and numbers (truncated, or a pickle that runs code).
+    """
+    import pickle
+
+    import torch
+
+    from robots.errors import UserError
+
+    try:
+        state = torch.load(path, weights_only=True, map_location="cpu")
+    except (pickle.UnpicklingError, RuntimeError, EOFError, ValueError) as e:
+        first = str(e).strip().splitlines()[0] if str(e).strip() else type(e).__name__
+        raise UserError(f"{path}: refused to load, not a plain checkpoint of tensors ({first}); "
+                        f"delete it or train again") from None
+    if runner.alg.load(state, None, True):
+        runner.current_learning_iteration = state["iter"]
+
+
 def train(runner, env, graph, task, out: Path, budget: TrainBudget, walk: WalkCheck, seed: int) -> dict:
     """Learn until the budget (or walking, if asked); progress and final nominal evaluation."""
-    start_it = runner.current_learning_iteration
+    start_it = completed_iterations(runner)
     curriculum = _Curriculum.of(env, seed)
     history: list[dict] = []
     time_to_walk = None
     best_success = -1.0
     t0 = time.perf_counter()
     steps_per_it = runner.cfg["num_steps_per_env"] * env.num_envs
-    while runner.current_learning_iteration - start_it < budget.max_iterations:
-        chunk = min(budget.eval_every, budget.max_iterations - (runner.current_learning_iteration - start_it))
+    while completed_iterations(runner) - start_it < budget.max_iterations:
+        chunk = min(budget.eval_every, budget.max_iterations - (completed_iterations(runner) - start_it))
         tc = time.perf_counter()
         with quiet(out):
-            runner.learn(chunk, init_at_random_ep_len=runner.current_learning_iteration == start_it)
-        runner.current_learning_iteration += 1
+            runner.learn(chunk, init_at_random_ep_len=completed_iterations(runner) == start_it)
         chunk_s = time.perf_counter() - tc
         actor = runner.get_inference_policy()
         ev = evaluate_nominal(graph, lambda g, m, a=actor: PolicyController(g, m, a, task, walk.command),
                               walk.episodes, walk.duration_s, seed)
         runner.alg.train_mode()
         wall = time.perf_counter() - t0
-        it = runner.current_learning_iteration
-        rew = float(np.mean(runner.logger.rewbuffer)) if runner.logger.rewbuffer else float("nan")
+        it = completed_iterations(runner)
+        rewards = runner.logger.step_buffers.get("Training/mean_reward")
+        rew = float(np.mean(rewards)) if rewards else float("nan")
         row = {"iteration": it, "wall_time_s": wall, "env_steps": (it - start_it) * steps_per_it,
                "steps_per_s": chunk * steps_per_it / chunk_s, "mean_reward": rew, **ev}
         if curriculum is not None:
@@ -134,8 +178,8 @@ def train(runner, env, graph, task, out: Path, budget: TrainBudget, walk: WalkCh
     final = history[-1] if history else {"success_rate": float("nan"), "speed_cm_s": float("nan")}
     return {
         "wall_time_s": time.perf_counter() - t0,
-        "env_steps": int((runner.current_learning_iteration - start_it) * steps_per_it),
-        "iterations": runner.current_learning_iteration, "success_rate": final["success_rate"],
+        "env_steps": int((completed_iterations(runner) - start_it) * steps_per_it),
+        "iterations": completed_iterations(runner), "success_rate": final["success_rate"],
         "speed_cm_s": final["speed_cm_s"], "time_to_walk_s": time_to_walk, "history": history,
     }
 

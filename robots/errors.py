@@ -33,3 +33,12 @@ def check_keys(given: Iterable[str], valid: Iterable[str], where: str) -> None:
                 f"{where}: unknown key {key!r}{did_you_mean(key, valid)}; "
                 f"valid keys: {', '.join(valid)}"
             )
+
+
+def require(module: str, extra: str, feature: str) -> None:
+    """Raise UserError naming the install extra if the optional `module` is not importable."""
+    import importlib.util
+
+    if importlib.util.find_spec(module) is None:
+        raise UserError(f"{feature} needs {module!r}, which is not installed: "
+                        f"pip install 'sim2real-transfer[{extra}]' (or `make install`, which installs the lock)")

@@ -65,7 +65,7 @@ def import_pinocchio():
         import pinocchio
     except ImportError as err:
         raise ImportError(
-            "robots.pinocchio_bridge needs Pinocchio: pip install pin (the 'pinocchio' extra)"
+            "robots.pinocchio_bridge needs Pinocchio, a core dependency: pip install pin (or `make install`)"
         ) from err
     return pinocchio
 

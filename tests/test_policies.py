@@ -137,3 +137,53 @@ def test_latest_checkpoint_skips_a_file_cut_off_while_saving(tmp_path):
     whole = (tmp_path / "model_9.pt").read_bytes()
     (tmp_path / "model_12.pt").write_bytes(whole[: len(whole) // 2])  # killed mid-write
     assert latest_checkpoint(tmp_path).name == "model_9.pt"
+
+
+def test_final_observations_are_those_before_the_reset():
+    e = LocomotionEnv(load_robot("littledog"), WalkTask(episode_s=0.05), 4, seed=0, nthread=1, final_obs=True)
+    for _ in range(e.max_episode_length - 1):
+        _, _, dones, extras = e.step(torch.zeros(4, e.num_actions))
+        assert not dones.any() and "final_obs" not in extras
+    before = e.sim.qpos.copy()
+    obs, _, dones, extras = e.step(torch.zeros(4, e.num_actions))
+    assert dones.all()
+    final = extras["final_obs"]["policy"].numpy()
+    assert not np.allclose(final, obs["policy"].numpy())  # the returned obs are of the reset envs
+    assert not np.allclose(before, e.sim.qpos)
+
+
+def test_sac_trains_through_rsl_rls_off_policy_runner(tmp_path):
+    res = _train(tmp_path, "policy=sac", "max_iterations=3", "eval_every=3",
+                 "policy.algorithm.num_warmup_transitions=32", "policy.algorithm.batch_size=64",
+                 "policy.algorithm.num_updates=2")
+    assert res.returncode == 0, res.stderr[-2000:]
+    info = json.loads((tmp_path / "policy.json").read_text())
+    assert info["algorithm"] == "SAC"
+    results = json.loads((tmp_path / "results.json").read_text())
+    assert results["iterations"] == 3 and results["env_steps"] == 3 * 16 * 8
+    from tensordict import TensorDict
+
+    from policies.controller import load_actor
+
+    actor, _ = load_actor(tmp_path)
+    with torch.inference_mode():
+        a = actor(TensorDict({"policy": 10 * torch.randn(64, info["obs_dims"]["policy"])}, batch_size=[64]))
+    assert a.abs().max() <= 1.0  # the squashed Gaussian's deterministic action
+
+
+class _RunsCode:
+    def __init__(self, marker: Path):
+        self.marker = marker
+
+    def __reduce__(self):
+        return (os.system, (f"touch {self.marker}",))
+
+
+def test_resume_refuses_a_checkpoint_whose_pickle_runs_code(tmp_path):
+    marker = tmp_path / "pwned"
+    torch.save({"actor_state_dict": _RunsCode(marker), "iter": 5}, tmp_path / "model_5.pt")
+    res = _train(tmp_path, "resume=true", "max_iterations=1", "eval_every=1")
+    assert res.returncode == 1
+    assert not marker.exists()
+    lines = res.stderr.strip().splitlines()
+    assert len(lines) == 1 and "model_5.pt: refused to load" in lines[0], res.stderr[-2000:]

@@ -29,7 +29,8 @@ restarts every environment under another DR (a curriculum step of `policies.trai
 
 rsl_rl's runner never calls reset(): finished environments are reset inside step().
 Time-outs are in `extras["time_outs"]`, episode statistics (reward terms, tracking
-error, falls) in `extras["log"]`. The hot path is numpy over all environments; the only
+error, falls) in `extras["log"]`; with `final_obs=True` (off-policy learners: SAC) the
+observations after an episode's last action, before its reset, in `extras["final_obs"]`. The hot path is numpy over all environments; the only
 Python loop is over reward terms.
 """
 
@@ -55,8 +56,9 @@ class LocomotionEnv(VecEnv):
 
     def __init__(self, graph: BodyGraph, task: WalkTask, num_envs: int, dr=None, terrain=None,
                  seed: int = 0, nthread: int | None = None, history_len: int = 0, device: str = "cpu",
-                 residual: str | None = None):
+                 residual: str | None = None, final_obs: bool = False):
         self.graph, self.task, self.dr = graph, task, dr
+        self.final_obs = final_obs
         self.num_envs = int(num_envs)
         self.device = device
         self.cfg = {"robot": graph.name, "task": type(task).__name__}
@@ -163,6 +165,8 @@ class LocomotionEnv(VecEnv):
         extras = {"time_outs": torch.as_tensor(time_out & ~fell), "log": {}}
         ids = np.flatnonzero(done)
         if len(ids):
+            if self.final_obs:
+                extras["final_obs"] = self._tensordict(self._observe())
             extras["log"] = self._episode_log(ids, fell)
             self.episodes_fell += int(fell[ids].sum())
             self._reset_envs(ids)

@@ -1,4 +1,5 @@
-# rsl_rl OnPolicyRunner + PPO (rsl-rl-lib 5.5 layout), used as is
+# rsl_rl OnPolicyRunner + PPO (rsl-rl-lib 6.x layout), used as is
+runner: OnPolicyRunner
 num_steps_per_env: 24
 save_interval: 50
 obs_groups:
