@@ -30,6 +30,6 @@ latency:
 
 hydra:
   run:
-    dir: outputs/adapt_eval/${now:%Y-%m-%d_%H-%M-%S}
+    dir: outputs/adapt_eval/${now:%Y-%m-%d_%H-%M-%S}_${pid:}
   job:
     chdir: false

@@ -36,6 +36,6 @@ sd:
 
 hydra:
   run:
-    dir: outputs/adapt_sd/${now:%Y-%m-%d_%H-%M-%S}
+    dir: outputs/adapt_sd/${now:%Y-%m-%d_%H-%M-%S}_${pid:}
   job:
     chdir: false

@@ -11,9 +11,9 @@ seed: 0
 
 hydra:
   run:
-    dir: outputs/bench_sim/${now:%Y-%m-%d_%H-%M-%S}
+    dir: outputs/bench_sim/${now:%Y-%m-%d_%H-%M-%S}_${pid:}
   sweep:
-    dir: multirun/bench_sim/${now:%Y-%m-%d_%H-%M-%S}
+    dir: multirun/bench_sim/${now:%Y-%m-%d_%H-%M-%S}_${pid:}
     subdir: ${hydra.job.num}_${hydra.job.override_dirname}
   job:
     chdir: false

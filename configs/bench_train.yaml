@@ -8,4 +8,4 @@ repeats: 3
 time_to_walk: true
 hydra:
   run:
-    dir: outputs/bench_train/${now:%Y-%m-%d_%H-%M-%S}
+    dir: outputs/bench_train/${now:%Y-%m-%d_%H-%M-%S}_${pid:}

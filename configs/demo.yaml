@@ -21,6 +21,6 @@ nthread: null
 
 hydra:
   run:
-    dir: outputs/demo/${now:%Y-%m-%d_%H-%M-%S}
+    dir: outputs/demo/${now:%Y-%m-%d_%H-%M-%S}_${pid:}
   job:
     chdir: false

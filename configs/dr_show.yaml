@@ -10,9 +10,9 @@ plot: true
 
 hydra:
   run:
-    dir: outputs/dr_show/${now:%Y-%m-%d_%H-%M-%S}
+    dir: outputs/dr_show/${now:%Y-%m-%d_%H-%M-%S}_${pid:}
   sweep:
-    dir: multirun/dr_show/${now:%Y-%m-%d_%H-%M-%S}
+    dir: multirun/dr_show/${now:%Y-%m-%d_%H-%M-%S}_${pid:}
     subdir: ${hydra.job.num}_${hydra.job.override_dirname}
   job:
     chdir: false

@@ -16,9 +16,9 @@ torch_threads: 1    # policy inference on one thread (OpenMP spin threads starve
 
 hydra:
   run:
-    dir: outputs/eval/${now:%Y-%m-%d_%H-%M-%S}
+    dir: outputs/eval/${now:%Y-%m-%d_%H-%M-%S}_${pid:}
   sweep:
-    dir: multirun/eval/${now:%Y-%m-%d_%H-%M-%S}
+    dir: multirun/eval/${now:%Y-%m-%d_%H-%M-%S}_${pid:}
     subdir: ${hydra.job.num}_${hydra.job.override_dirname}
   job:
     chdir: false

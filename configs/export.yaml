@@ -3,6 +3,6 @@ run: ???          # the run directory of `s2r train`
 out: null         # default: <run>/export
 hydra:
   run:
-    dir: outputs/export/${now:%Y-%m-%d_%H-%M-%S}
+    dir: outputs/export/${now:%Y-%m-%d_%H-%M-%S}_${pid:}
   job:
     chdir: false

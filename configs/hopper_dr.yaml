@@ -26,6 +26,6 @@ published: {narrow_error_m: 0.3298, wide_error_m: 0.2982}   # the seed's single 
 
 hydra:
   run:
-    dir: outputs/hopper_dr/${now:%Y-%m-%d_%H-%M-%S}
+    dir: outputs/hopper_dr/${now:%Y-%m-%d_%H-%M-%S}_${pid:}
   job:
     chdir: false

@@ -15,9 +15,9 @@ torch_threads: 1
 
 hydra:
   run:
-    dir: outputs/residual_eval/${now:%Y-%m-%d_%H-%M-%S}
+    dir: outputs/residual_eval/${now:%Y-%m-%d_%H-%M-%S}_${pid:}
   sweep:
-    dir: multirun/residual_eval/${now:%Y-%m-%d_%H-%M-%S}
+    dir: multirun/residual_eval/${now:%Y-%m-%d_%H-%M-%S}_${pid:}
     subdir: ${hydra.job.num}_${hydra.job.override_dirname}
   job:
     chdir: false

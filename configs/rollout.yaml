@@ -22,9 +22,9 @@ log:                  # transfer.logs.LogWriter options
 
 hydra:
   run:
-    dir: outputs/rollout/${now:%Y-%m-%d_%H-%M-%S}
+    dir: outputs/rollout/${now:%Y-%m-%d_%H-%M-%S}_${pid:}
   sweep:
-    dir: multirun/rollout/${now:%Y-%m-%d_%H-%M-%S}
+    dir: multirun/rollout/${now:%Y-%m-%d_%H-%M-%S}_${pid:}
     subdir: ${hydra.job.num}_${hydra.job.override_dirname}
   job:
     chdir: false

@@ -14,9 +14,9 @@ set: null            # ad-hoc Params for every env: set={body/trunk/mass:3.5,act
 
 hydra:
   run:
-    dir: outputs/run/${now:%Y-%m-%d_%H-%M-%S}
+    dir: outputs/run/${now:%Y-%m-%d_%H-%M-%S}_${pid:}
   sweep:
-    dir: multirun/run/${now:%Y-%m-%d_%H-%M-%S}
+    dir: multirun/run/${now:%Y-%m-%d_%H-%M-%S}_${pid:}
     subdir: ${hydra.job.num}_${hydra.job.override_dirname}
   job:
     chdir: false

@@ -26,9 +26,9 @@ to_dr:                # the DR config written beside identified.yaml (dr=from_sy
 
 hydra:
   run:
-    dir: outputs/sysid/${now:%Y-%m-%d_%H-%M-%S}
+    dir: outputs/sysid/${now:%Y-%m-%d_%H-%M-%S}_${pid:}
   sweep:
-    dir: multirun/sysid/${now:%Y-%m-%d_%H-%M-%S}
+    dir: multirun/sysid/${now:%Y-%m-%d_%H-%M-%S}_${pid:}
     subdir: ${hydra.job.num}_${hydra.job.override_dirname}
   job:
     chdir: false

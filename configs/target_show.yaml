@@ -9,6 +9,6 @@ dr_name: ${hydra:runtime.choices.dr}
 
 hydra:
   run:
-    dir: outputs/target_show/${now:%Y-%m-%d_%H-%M-%S}
+    dir: outputs/target_show/${now:%Y-%m-%d_%H-%M-%S}_${pid:}
   job:
     chdir: false

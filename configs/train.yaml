@@ -12,6 +12,7 @@ num_envs: 512
 max_iterations: 1500
 time_budget_s: 900         # stop after this much wall time [s]
 eval_every: 25             # iterations between nominal evaluations (and progress lines)
+max_diverged_fraction: 0.2 # stop when more of a chunk's episodes than this diverge (MuJoCo reset them)
 eval_episodes: 20
 eval_duration_s: 20.0
 walk_command: [0.10, 0.0]  # (vx [m/s], yaw rate [rad/s]) of the nominal evaluation
@@ -23,13 +24,13 @@ seed: 0
 nthread: null
 torch_threads: 1          # 1: torch's OpenMP threads would spin against the physics threads
 dr_name: ${hydra:runtime.choices.dr}
-run_dir: outputs/train/${now:%Y-%m-%d_%H-%M-%S}
+run_dir: outputs/train/${now:%Y-%m-%d_%H-%M-%S}_${pid:}
 
 hydra:
   run:
     dir: ${run_dir}
   sweep:
-    dir: multirun/train/${now:%Y-%m-%d_%H-%M-%S}
+    dir: multirun/train/${now:%Y-%m-%d_%H-%M-%S}_${pid:}
     subdir: ${hydra.job.num}_${hydra.job.override_dirname}
   job:
     chdir: false

@@ -91,7 +91,8 @@ def main(cfg: DictConfig, out: Path) -> dict:
     if cfg.time_to_walk:
         fresh = make_runner(build_env(cfg, graph, seed), tcfg, out, graph.name, cfg.dr_name,
                             to_dict(cfg.task))
-        budget = TrainBudget(int(cfg.max_iterations), float(cfg.time_budget_s), int(cfg.eval_every))
+        budget = TrainBudget(int(cfg.max_iterations), float(cfg.time_budget_s), int(cfg.eval_every),
+                         float(cfg.max_diverged_fraction))
         walk = WalkCheck(int(cfg.eval_episodes), float(cfg.eval_duration_s), tuple(cfg.walk_command),
                          float(cfg.walk_success_rate), stop_when_walking=True)
         result = train(fresh, fresh.env, graph, hydra.utils.instantiate(cfg.task), out, budget, walk, seed)

@@ -100,9 +100,13 @@ def latest_checkpoint(run_dir: Path) -> Path:
 
 
 def deployed_checkpoint(run_dir: Path) -> Path:
-    """best.pt (the best nominal evaluation during training) if there is one, else the latest."""
+    """best.pt (the best nominal evaluation during training) if there is a complete one, else the latest."""
     best = Path(run_dir) / "best.pt"
-    return best if best.is_file() else latest_checkpoint(run_dir)
+    if best.is_file():
+        if zipfile.is_zipfile(best):
+            return best
+        log.warning("%s is not a complete checkpoint; deploying the newest complete model_*.pt instead", best)
+    return latest_checkpoint(run_dir)
 
 
 def load_actor(run_dir: Path) -> tuple[torch.nn.Module, dict]:
@@ -118,7 +122,9 @@ def load_actor(run_dir: Path) -> tuple[torch.nn.Module, dict]:
     dims = info["obs_dims"]
     obs = TensorDict({k: torch.zeros(1, d) for k, d in dims.items()}, batch_size=[1])
     actor = cls(obs, info["obs_groups"], "actor", info["num_actions"], **kwargs)
-    state = torch.load(deployed_checkpoint(run_dir), weights_only=True, map_location="cpu")
+    from policies.checkpoints import read_checkpoint
+
+    state = read_checkpoint(deployed_checkpoint(run_dir))
     # a distilled student (`s2r train adapt=...`) is saved as rsl_rl's student_state_dict
     actor.load_state_dict(state[info.get("state_key", "actor_state_dict")])
     actor.eval()

@@ -10,9 +10,7 @@ Episodes differ by the targets' seeded initial-state perturbation.
 
 from __future__ import annotations
 
-import numpy as np
-
-from transfer.episodes import run_episode, summarize
+from transfer.episodes import measured_mean, run_episode, summarize
 from transfer.sim import Sim
 from transfer.targets import Perturbation, perturb_initial_state
 
@@ -25,5 +23,5 @@ def evaluate_nominal(graph, make_controller, episodes: int, duration_s: float, s
     controller = make_controller(graph, sim.model)
     m = summarize(run_episode(sim, controller, duration_s))
     ok = ~m["fell"] & (m["speed_cm_s"] >= min_speed_cm_s)
-    return {"success_rate": float(ok.mean()), "speed_cm_s": float(np.mean(m["speed_cm_s"])),
-            "falls": int(m["fell"].sum()), "episodes": episodes}
+    return {"success_rate": float(ok.mean()), "speed_cm_s": measured_mean(m["speed_cm_s"]),
+            "falls": int(m["fell"].sum()), "diverged": int(m["diverged"].sum()), "episodes": episodes}

@@ -17,7 +17,11 @@ an episode, so a fraction of the episodes that ended would count the early time-
 the randomized episode lengths), and the env restarts under the widened DR when the
 width factor changes (new boards when the terrain's difficulty does). The history rows
 carry `curriculum_factor` and `train_no_fall`. A resumed run starts the curriculum anew.
+
+Checkpoints are written atomically and loaded without unpickling code, and a resumed
+run continues its own history (`policies.checkpoints`).
 """
+
 
 from __future__ import annotations
 
@@ -32,9 +36,14 @@ from typing import Any
 import numpy as np
 from omegaconf import DictConfig, OmegaConf
 
+from policies.checkpoints import TrainState, completed_iterations, load_checkpoint, make_saves_atomic
 from policies.controller import PolicyController
 from policies.nominal import evaluate_nominal
+from robots.errors import UserError
+from transfer.files import write_json
 
+__all__ = ["TrainBudget", "WalkCheck", "completed_iterations", "load_checkpoint", "make_runner", "off_policy",
+           "quiet", "train", "train_cfg"]
 log = logging.getLogger(__name__)
 
 
@@ -43,6 +52,7 @@ class TrainBudget:
     max_iterations: int
     time_budget_s: float
     eval_every: int
+    max_diverged_fraction: float = 0.2  # of a chunk's episodes; above it training stops with one line
 
 
 @dataclass(frozen=True)
@@ -83,7 +93,7 @@ def quiet(out: Path):
 def make_runner(env, tcfg: dict, out: Path, robot: str, dr: str, task_cfg: dict):
     import rsl_rl.runners
 
-    from robots.errors import UserError, did_you_mean
+    from robots.errors import did_you_mean
 
     name = tcfg.get("runner", "OnPolicyRunner")
     if name not in RUNNERS:
@@ -100,88 +110,90 @@ def make_runner(env, tcfg: dict, out: Path, robot: str, dr: str, task_cfg: dict)
     return runner
 
 
-def completed_iterations(runner) -> int:
-    """How many learning iterations the runner has run (rsl_rl 6 counts the last one's index, None before any)."""
-    it = runner.current_learning_iteration
-    return 0 if it is None else int(it) + 1
-
-
-def load_checkpoint(runner, path: Path) -> None:
-    """Load a checkpoint into the runner without unpickling code (rsl_rl's own `load` uses weights_only=False).
-
-    Raises:
-        UserError: the file is not a checkpoint of tensors and numbers (truncated, or a pickle that runs code).
-    """
-    import pickle
-
-    import torch
-
-    from robots.errors import UserError
-
-    try:
-        state = torch.load(path, weights_only=True, map_location="cpu")
-    except (pickle.UnpicklingError, RuntimeError, EOFError, ValueError) as e:
-        first = str(e).strip().splitlines()[0] if str(e).strip() else type(e).__name__
-        raise UserError(f"{path}: refused to load, not a plain checkpoint of tensors ({first}); "
-                        f"delete it or train again") from None
-    if runner.alg.load(state, None, True):
-        runner.current_learning_iteration = state["iter"]
-
-
 def train(runner, env, graph, task, out: Path, budget: TrainBudget, walk: WalkCheck, seed: int) -> dict:
-    """Learn until the budget (or walking, if asked); progress and final nominal evaluation."""
+    """Learn until the budget (or walking, if asked); progress and final nominal evaluation.
+
+    A resumed runner (completed iterations > 0) continues the run's `TrainState`: its best
+    score, time to walk, wall time and history. After every chunk the state and a
+    `results.json` of the run so far are rewritten, and the chunk's share of episodes that
+    diverged is checked against `budget.max_diverged_fraction`.
+    """
+    make_saves_atomic(runner)
     start_it = completed_iterations(runner)
+    state = TrainState.load(out) if start_it > 0 else TrainState()
+    header = _run_header(out)
     curriculum = _Curriculum.of(env, seed)
-    history: list[dict] = []
-    time_to_walk = None
-    best_success = -1.0
     t0 = time.perf_counter()
+    wall0 = state.wall_time_s
     steps_per_it = runner.cfg["num_steps_per_env"] * env.num_envs
     while completed_iterations(runner) - start_it < budget.max_iterations:
         chunk = min(budget.eval_every, budget.max_iterations - (completed_iterations(runner) - start_it))
         tc = time.perf_counter()
+        ended, diverged = env.episodes_ended, env.episodes_diverged
         with quiet(out):
             runner.learn(chunk, init_at_random_ep_len=completed_iterations(runner) == start_it)
         chunk_s = time.perf_counter() - tc
+        ended, diverged = env.episodes_ended - ended, env.episodes_diverged - diverged
         actor = runner.get_inference_policy()
         ev = evaluate_nominal(graph, lambda g, m, a=actor: PolicyController(g, m, a, task, walk.command),
                               walk.episodes, walk.duration_s, seed)
         runner.alg.train_mode()
-        wall = time.perf_counter() - t0
+        wall = wall0 + time.perf_counter() - t0
         it = completed_iterations(runner)
         rewards = runner.logger.step_buffers.get("Training/mean_reward")
         rew = float(np.mean(rewards)) if rewards else float("nan")
-        row = {"iteration": it, "wall_time_s": wall, "env_steps": (it - start_it) * steps_per_it,
-               "steps_per_s": chunk * steps_per_it / chunk_s, "mean_reward": rew, **ev}
+        row = {"iteration": it, "wall_time_s": wall, "env_steps": it * steps_per_it,
+               "steps_per_s": chunk * steps_per_it / chunk_s, "mean_reward": rew,
+               "train_episodes": ended, "train_diverged": diverged, **ev}
         if curriculum is not None:
             row.update(curriculum.step())
-        history.append(row)
+        state.history.append(row)
         walking = ev["success_rate"] >= walk.success_rate
-        if ev["success_rate"] >= best_success:  # ties go to the later, longer-trained policy
-            best_success = ev["success_rate"]
+        if ev["success_rate"] >= state.best_success:  # ties go to the later, longer-trained policy
+            state.best_success = ev["success_rate"]
             with quiet(out):
                 runner.save(str(out / "best.pt"))
             row["best"] = True
-        if time_to_walk is None and walking:
-            time_to_walk = wall
-        done = max((it - start_it) / budget.max_iterations, wall / budget.time_budget_s)
+        if state.time_to_walk_s is None and walking:
+            state.time_to_walk_s = wall
+        state.wall_time_s = wall
+        state.save(out)
+        write_json(out / "results.json", {**header, **_result(state, it, steps_per_it), "complete": False})
+        done = max((it - start_it) / budget.max_iterations, (wall - wall0) / budget.time_budget_s)
         cur = "" if curriculum is None else (f"  no-fall {row['train_no_fall']:4.0%}  "
                                              f"curriculum {row['curriculum_factor']:.2f}")
+        div = f"  diverged {diverged}/{ended}" if diverged else ""
         print(f"it {it:5d}  {row['steps_per_s']:7.0f} steps/s  reward {rew:7.2f}  nominal success "
-              f"{ev['success_rate']:4.0%}  speed {ev['speed_cm_s']:5.2f} cm/s{cur}  elapsed {wall:5.0f} s  "
-              f"ETA {max(0.0, wall / max(done, 1e-9) - wall):5.0f} s", flush=True)
+              f"{ev['success_rate']:4.0%}  speed {ev['speed_cm_s']:5.2f} cm/s{cur}{div}  elapsed {wall - wall0:5.0f} s  "
+              f"ETA {max(0.0, (wall - wall0) / max(done, 1e-9) - (wall - wall0)):5.0f} s", flush=True)
+        if ended and diverged / ended > budget.max_diverged_fraction:
+            raise UserError(f"training stopped at iteration {it}: {diverged} of the last chunk's {ended} episodes "
+                            f"diverged ({diverged / ended:.0%} > max_diverged_fraction="
+                            f"{budget.max_diverged_fraction:g}); the simulation is unstable: check option/timestep, "
+                            f"the DR's bounds and the robot's gains")
         if walking and walk.stop_when_walking:
             break
-        if wall >= budget.time_budget_s:
+        if wall - wall0 >= budget.time_budget_s:
             print(f"time budget of {budget.time_budget_s:g} s reached")
             break
-    final = history[-1] if history else {"success_rate": float("nan"), "speed_cm_s": float("nan")}
+    return {**_result(state, completed_iterations(runner), steps_per_it), "complete": True}
+
+
+def _result(state: TrainState, iterations: int, steps_per_it: int) -> dict:
+    final = state.history[-1] if state.history else {"success_rate": float("nan"), "speed_cm_s": float("nan")}
     return {
-        "wall_time_s": time.perf_counter() - t0,
-        "env_steps": int((completed_iterations(runner) - start_it) * steps_per_it),
-        "iterations": completed_iterations(runner), "success_rate": final["success_rate"],
-        "speed_cm_s": final["speed_cm_s"], "time_to_walk_s": time_to_walk, "history": history,
+        "wall_time_s": state.wall_time_s, "env_steps": iterations * steps_per_it, "iterations": iterations,
+        "success_rate": final["success_rate"], "speed_cm_s": final["speed_cm_s"],
+        "time_to_walk_s": state.time_to_walk_s, "best_success": state.best_success,
+        "diverged_episodes": int(sum(r.get("train_diverged", 0) for r in state.history)), "history": state.history,
     }
+
+
+def _run_header(out: Path) -> dict:
+    """robot and dr of the run, from the policy.json that make_runner wrote."""
+    path = out / "policy.json"
+    info = json.loads(path.read_text()) if path.is_file() else {}
+    return {k: info[k] for k in ("robot", "dr") if k in info}
 
 
 class _Curriculum:

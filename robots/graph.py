@@ -19,6 +19,7 @@ the nominal pose is the keyframe `nominal`, so Params and resets never use indic
 from __future__ import annotations
 
 import functools
+import logging
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -29,6 +30,8 @@ import numpy as np
 
 from robots.errors import UserError, did_you_mean
 from robots.meta import ActuatorSpec, RobotMeta
+
+log = logging.getLogger(__name__)
 
 # adds the ground geom named TERRAIN_GEOM to a spec; returns the start x of the robot [m]
 GroundBuilder = Callable[[mujoco.MjSpec, str], float]
@@ -67,6 +70,10 @@ class JointEdge:
     actuator: ActuatorSpec | None
 
 
+MIN_BODY_MASS_KG = 1e-4
+"""Below this a moving body is taken as a modelling mistake (a missing <inertial>), not a part."""
+
+
 class BodyGraph:
     """A robot: its metadata, MuJoCo specs built from one source, nodes and edges."""
 
@@ -75,6 +82,20 @@ class BodyGraph:
         model = self.robot_model  # compile once up front: errors surface at load
         self.bodies = tuple(_body_nodes(model, meta))
         self.joints = tuple(_joint_edges(model, meta))
+        for warning in self.mass_warnings():
+            log.warning("%s: %s", meta.name, warning)
+
+    def mass_warnings(self) -> list[str]:
+        """Bodies that carry joints or geoms but (almost) no mass: their dynamics are not a robot's."""
+        light = [b for b in self.bodies if b.mass < MIN_BODY_MASS_KG and (b.geoms or self._jointed(b.name))]
+        if not light:
+            return []
+        names = ", ".join(f"{b.name} ({b.mass:.3g} kg)" for b in light[:4]) + (" ..." if len(light) > 4 else "")
+        return [f"{len(light)} of {len(self.bodies)} bodies are nearly massless (< {MIN_BODY_MASS_KG:g} kg): "
+                f"{names}; give them masses and inertias in the model file"]
+
+    def _jointed(self, body: str) -> bool:
+        return any(j.child == body for j in self.joints)
 
     @property
     def name(self) -> str:

@@ -110,10 +110,35 @@ class RobotMeta:
         return 0.0
 
 
+# field -> (lower bound, strict) of the numbers robot.yaml gives; booleans and strings aside
+_POSITIVE = (0.0, True)
+_NONNEGATIVE = (0.0, False)
+LIMITS: dict[type, dict[str, tuple[float, bool]]] = {}
+
+
 def _from_dict(cls: type, data: dict[str, Any], where: str) -> Any:
     names = [f.name for f in dataclasses.fields(cls)]
     check_keys(data, names, where)
+    for key, (low, strict) in LIMITS.get(cls, {}).items():
+        value = data.get(key)
+        if value is None:
+            continue
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise UserError(f"{where}: {key} = {value!r} is not a number")
+        if key == "control_decimation" and not isinstance(value, int):
+            raise UserError(f"{where}: control_decimation = {value!r} must be a whole number of physics steps")
+        if value < low or (strict and value == low):
+            raise UserError(f"{where}: {key} = {value!r} must be {'>' if strict else '>='} {low:g}")
     return cls(**data)
+
+
+LIMITS.update({
+    ActuatorSpec: {k: _NONNEGATIVE for k in ("kp", "kd", "torque_limit_nm", "velocity_limit_rad_s", "armature",
+                                             "damping", "frictionloss", "delay_s", "max_delay_s")}
+    | {"voltage_v": _POSITIVE},
+    GroundSpec: {"friction": _NONNEGATIVE, "stiffness_n_m": _POSITIVE, "damping_n_s_m": _NONNEGATIVE},
+    RobotMeta: {"timestep_s": _POSITIVE, "control_decimation": (1.0, False), "base_height_m": _POSITIVE},
+})
 
 
 def load_meta(path: Path) -> RobotMeta:
@@ -145,6 +170,10 @@ def load_meta(path: Path) -> RobotMeta:
     data["nominal_pose"] = dict(data.get("nominal_pose") or {})
     data["model"] = (path.parent / data["model"]).resolve()
     meta = _from_dict(RobotMeta, data, str(path))
+    for i, act in enumerate(meta.actuators):
+        if act.delay_s > act.max_delay_s:
+            raise UserError(f"{path}: actuators[{i}].delay_s = {act.delay_s:g} exceeds its max_delay_s = "
+                            f"{act.max_delay_s:g}; raise max_delay_s (the delay buffer's length)")
     if not meta.model.is_file():
         raise UserError(f"{path}: model file {meta.model} does not exist")
     return meta

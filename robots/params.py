@@ -39,6 +39,26 @@ ATTRS: dict[str, tuple[str, ...]] = {
     "terrain": ("friction", "stiffness", "damping"),
     "option": ("gravity", "timestep"),
 }
+LOWER_BOUNDS: dict[tuple[str, str], tuple[float, bool]] = {
+    ("body", "mass"): (0.0, False),
+    ("body", "inertia"): (0.0, False),
+    ("joint", "damping"): (0.0, False),
+    ("joint", "frictionloss"): (0.0, False),
+    ("joint", "armature"): (0.0, False),
+    ("geom", "friction"): (0.0, False),
+    ("geom", "torsional_friction"): (0.0, False),
+    ("geom", "rolling_friction"): (0.0, False),
+    ("actuator", "kp"): (0.0, False),
+    ("actuator", "kd"): (0.0, False),
+    ("actuator", "torque_limit"): (0.0, False),
+    ("actuator", "delay"): (0.0, False),
+    ("terrain", "friction"): (0.0, False),
+    ("terrain", "stiffness"): (0.0, False),
+    ("terrain", "damping"): (0.0, False),
+    ("option", "timestep"): (0.0, True),
+}
+"""(kind, attr) -> (lower bound, strict): the physically valid values of a Param. Every
+value written from `set=`, a target, robot.yaml or a DR's support is checked against it."""
 TERRAIN_GEOM = "terrain"
 _GAIN = {"fixed": 0, "dcmotor": 3}  # mjtGain values
 _DCMOTOR = 3
@@ -122,6 +142,20 @@ class Param:
                 seen.add(key)
                 out.append(w)
         return out
+
+
+def check_physical(param: Param, values: np.ndarray, where: str) -> None:
+    """UserError if any of values, (n, width) for param's elements, is physically invalid (LOWER_BOUNDS)."""
+    bound = LOWER_BOUNDS.get((param.kind, param.attr))
+    if bound is None:
+        return
+    low, strict = bound
+    values = np.asarray(values, float).reshape(len(param.names), -1)
+    bad = np.flatnonzero((values <= low if strict else values < low).any(axis=1))
+    if len(bad):
+        rel = ">" if strict else ">="
+        raise UserError(f"{where}: {param.kind} {param.names[bad[0]]!r} {param.attr} = {values[bad[0]].min():g} "
+                        f"is not physical; it must be {rel} {low:g}")
 
 
 def _take(arr: np.ndarray, w: FieldWrite) -> np.ndarray:

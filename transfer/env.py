@@ -25,7 +25,9 @@ Commands are (vx, yaw) per environment, redrawn every `task.resample_s`; with a 
 task the yaw entry is a target heading and the policy sees, and is rewarded for, the
 yaw rate that steers towards it (`WalkTask.policy_command`). `set_dr(dr, terrain)`
 restarts every environment under another DR (a curriculum step of `policies.training`);
-`env_steps` and `episodes_fell` count what step() simulated, for the curriculum.
+`env_steps` and `episodes_fell` count what step() simulated, for the curriculum;
+`episodes_ended` and `episodes_diverged` (episodes MuJoCo had to reset) for training's
+divergence check.
 
 rsl_rl's runner never calls reset(): finished environments are reset inside step().
 Time-outs are in `extras["time_outs"]`, episode statistics (reward terms, tracking
@@ -101,6 +103,8 @@ class LocomotionEnv(VecEnv):
         self._episode_sums: dict[str, np.ndarray] = {}
         self.env_steps = 0  # environment steps and falls simulated by step(), for curricula
         self.episodes_fell = 0
+        self.episodes_ended = 0  # never reset by curricula: for the divergence check of training
+        self.episodes_diverged = 0
         self._restart()
 
     def set_dr(self, dr, terrain=None) -> None:
@@ -169,6 +173,9 @@ class LocomotionEnv(VecEnv):
                 extras["final_obs"] = self._tensordict(self._observe())
             extras["log"] = self._episode_log(ids, fell)
             self.episodes_fell += int(fell[ids].sum())
+            self.episodes_ended += len(ids)
+            self.episodes_diverged += int(self.sim.diverged[ids].sum())
+            extras["log"]["/episode/diverged_rate"] = float(self.sim.diverged[ids].mean())
             self._reset_envs(ids)
         resample = (self._ep_len % self.resample_steps == 0) & ~done
         if resample.any():

@@ -8,7 +8,9 @@ is the base dropping below `fall_height_m` above the ground (default half the no
 base height), tilting more than 60° (up-vector z below 0.5), or the simulation
 diverging (MuJoCo resets it, so its later samples mean nothing); the first fall ends that
 environment's episode (its later samples are ignored). Speed is forward (+x) distance
-over the time until the fall, or the whole duration.
+over the time until the fall, or the whole duration. A diverged episode counts as a
+failure (`fell`, `diverged`) and has no speed, distance or drift (NaN): `measured_mean`
+averages the others.
 """
 
 from __future__ import annotations
@@ -63,6 +65,13 @@ def run_episode(sim: Sim, controller: Controller, duration_s: float) -> EpisodeL
     return EpisodeLog(t, pos, up, energy, fall_h, diverged)
 
 
+def measured_mean(values: np.ndarray) -> float:
+    """Mean over the episodes that have a value (not diverged); NaN if none has."""
+    values = np.asarray(values, float)
+    ok = np.isfinite(values)
+    return float(values[ok].mean()) if ok.any() else float("nan")
+
+
 def summarize(
     ep: EpisodeLog, ground_z: np.ndarray | None = None, goal_distance_m: float | None = None
 ) -> dict[str, np.ndarray]:
@@ -86,12 +95,17 @@ def summarize(
     distance = ep.base_pos[first, n, 0] - ep.base_pos[0, n, 0]
     lateral = ep.base_pos[first, n, 1] - ep.base_pos[0, n, 1]
     energy = np.array([ep.energy_j[: first[i] + 1, i].sum() for i in n])
+    # MuJoCo reset a diverged simulation: it is a failure, and its motion is no measurement
+    diverged = ep.diverged.any(axis=0)
+    crossed, fell = crossed & ~diverged, fell | diverged
+    nan = np.where(diverged, np.nan, 1.0)
     return {
-        "speed_cm_s": 100.0 * distance / np.maximum(duration, 1e-9),
-        "distance_m": distance,
-        "lateral_drift_m": lateral,
+        "speed_cm_s": 100.0 * distance / np.maximum(duration, 1e-9) * nan,
+        "distance_m": distance * nan,
+        "lateral_drift_m": lateral * nan,
         "fell": fell,
         "crossed": crossed,
+        "diverged": diverged,
         "time_to_fall_s": np.where(fell, duration, np.nan),
         "energy_j": energy,
     }

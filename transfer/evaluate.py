@@ -21,7 +21,7 @@ import mujoco
 import numpy as np
 
 from robots.graph import BodyGraph
-from transfer.episodes import Controller, EpisodeLog, run_episode, summarize
+from transfer.episodes import Controller, EpisodeLog, measured_mean, run_episode, summarize
 from transfer.sim import Sim
 from transfer.targets import Target, perturb_initial_state
 from transfer.terrain import compile_world
@@ -72,7 +72,7 @@ def evaluate(
             rows += _rows(graph.name, target, member, method, m, _tracking_return(sub, target.command_speed_cm_s / 100.0, m))
             done += 1
             log.info("[%d/%d] %s %s: success %d/%d, %.2f cm/s, falls %d", done, len(target.members), method,
-                     member.name, m["crossed"].sum(), episodes, m["speed_cm_s"].mean(), m["fell"].sum())
+                     member.name, m["crossed"].sum(), episodes, measured_mean(m["speed_cm_s"]), m["fell"].sum())
         log.info("%s: %d members x %d episodes in %.1f s", method, len(ks), episodes, time.perf_counter() - start)
     order = {m.name: i for i, m in enumerate(target.members)}
     return sorted(rows, key=lambda r: (order[r["member"]], r["episode"]))
@@ -94,7 +94,7 @@ def _rows(robot: str, target: Target, member, method: str, m: dict, ret: np.ndar
             "robot": robot, "target": target.name, "member": member.name, "method": method,
             "episode": e, "board": member.board, "height_cm": member.height_cm,
             "success": bool(m["crossed"][e]), "speed_cm_s": float(m["speed_cm_s"][e]),
-            "distance_m": float(m["distance_m"][e]), "fell": bool(m["fell"][e]),
+            "distance_m": float(m["distance_m"][e]), "fell": bool(m["fell"][e]), "diverged": bool(m["diverged"][e]),
             "time_to_fall_s": None if not m["fell"][e] else float(m["time_to_fall_s"][e]),
             "tracking_error_cm_s": float(abs(m["speed_cm_s"][e] - target.command_speed_cm_s)),
             "return": float(ret[e]), "energy_j": float(m["energy_j"][e]),

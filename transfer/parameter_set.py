@@ -22,7 +22,7 @@ import mujoco
 import numpy as np
 
 from robots.errors import UserError
-from robots.params import Param, resolve
+from robots.params import Param, check_physical, resolve
 
 
 @dataclass(frozen=True)
@@ -91,6 +91,7 @@ class ParameterSet:
                     f"{address}: value of shape {value.number.shape} does not fit "
                     f"{len(param.names)} element(s) of width {param.width}"
                 ) from None
+            check_physical(param, values, f"{self.name or 'set'}: {address}")
             out.append((param, values))
         return out
 

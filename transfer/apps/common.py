@@ -15,8 +15,8 @@ sweep into the same `hydra.sweep.dir` skips the jobs that already wrote `results
 from __future__ import annotations
 
 import functools
-import json
 import logging
+import os
 import sys
 import traceback
 from collections.abc import Callable
@@ -24,15 +24,18 @@ from pathlib import Path
 from typing import Any
 
 import hydra
-import numpy as np
 from hydra.core.hydra_config import HydraConfig
 from hydra.types import RunMode
 from omegaconf import DictConfig, OmegaConf
 
 from robots.errors import UserError
+from transfer.apps.config_checks import check_config
+from transfer.files import RunDirLock, atomic_write_text, write_json
 
 CONFIG_DIR = str(Path(__file__).resolve().parents[2] / "configs")
 log = logging.getLogger(__name__)
+# default run directories are <app>/<second>_<pid>: two runs started in the same second get two
+OmegaConf.register_new_resolver("pid", lambda: str(os.getpid()), use_cache=True, replace=True)
 
 App = Callable[[DictConfig, Path], dict[str, Any]]
 
@@ -49,29 +52,47 @@ def hydra_app(config_name: str) -> Callable[[App], Callable[[], None]]:
             if hc.mode == RunMode.MULTIRUN and (out / "results.json").is_file():
                 log.info("skipping %s: it finished in an earlier run of this sweep", out)
                 return
+            if hc.mode == RunMode.MULTIRUN:
+                exit_with_parent()
+            lock = RunDirLock(out)
             try:
-                resolved = OmegaConf.to_container(cfg, resolve=True)
-            except Exception as err:  # omegaconf raises many types for bad interpolations
-                _fail(out, f"bad config: {err}", hc.mode)
-                return
-            (out / "config.yaml").write_text(OmegaConf.to_yaml(resolved))
-            try:
-                results = fn(cfg, out)
+                lock.acquire()
             except UserError as err:
-                _fail(out, str(err), hc.mode)
-                return
-            except Exception:
+                print(f"s2r: error: {err}", file=sys.stderr)  # the directory is another run's: write nothing
                 if hc.mode != RunMode.MULTIRUN:
-                    raise
-                # one broken job must not stop the sweep: record it, let the others run
-                _fail(out, traceback.format_exc(), hc.mode)
+                    sys.exit(1)
                 return
-            (out / "error.txt").unlink(missing_ok=True)
-            write_results(out, results)
+            try:
+                _run(fn, cfg, out, hc.mode)
+            finally:
+                lock.release()
 
         return task
 
     return decorate
+
+
+def _run(fn: App, cfg: DictConfig, out: Path, mode: RunMode | None) -> None:
+    try:
+        resolved = OmegaConf.to_container(cfg, resolve=True)
+    except Exception as err:  # omegaconf raises many types for bad interpolations
+        _fail(out, f"bad config: {err}", mode)
+        return
+    atomic_write_text(out / "config.yaml", OmegaConf.to_yaml(resolved))
+    try:
+        check_config(cfg)
+        results = fn(cfg, out)
+    except UserError as err:
+        _fail(out, str(err), mode)
+        return
+    except Exception:
+        if mode != RunMode.MULTIRUN:
+            raise
+        # one broken job must not stop the sweep: record it, let the others run
+        _fail(out, traceback.format_exc(), mode)
+        return
+    (out / "error.txt").unlink(missing_ok=True)
+    write_results(out, results)
 
 
 def _fail(out: Path, message: str, mode: RunMode | None) -> None:
@@ -82,20 +103,36 @@ def _fail(out: Path, message: str, mode: RunMode | None) -> None:
 
 
 def write_results(out: Path, results: dict[str, Any]) -> None:
-    (out / "results.json").write_text(json.dumps(_jsonable(results), indent=2) + "\n")
+    """results.json, atomically; NaN and infinities become null (JSON has no such numbers)."""
+    write_json(out / "results.json", results)
     log.info("results in %s", out / "results.json")
 
 
-def _jsonable(x: Any) -> Any:
-    if isinstance(x, dict):
-        return {str(k): _jsonable(v) for k, v in x.items()}
-    if isinstance(x, (list, tuple)):
-        return [_jsonable(v) for v in x]
-    if isinstance(x, np.ndarray):
-        return x.tolist()
-    if isinstance(x, np.generic):
-        return x.item()
-    return x
+_PARENT_WATCH: list[int] = []
+
+
+def exit_with_parent(poll_s: float = 0.5) -> None:
+    """In a sweep's worker process: exit as soon as the process that started it is gone.
+
+    joblib's loky workers outlive a `kill -9` of the sweep and would go on running (and
+    later race a re-run of) its jobs. A daemon thread per worker polls the parent PID; when
+    the worker is re-parented it ends the process at once. No-op in the main process.
+    """
+    import multiprocessing
+    import threading
+    import time
+
+    if multiprocessing.parent_process() is None or _PARENT_WATCH:
+        return
+    parent = os.getppid()
+    _PARENT_WATCH.append(parent)
+
+    def watch() -> None:
+        while os.getppid() == parent:
+            time.sleep(poll_s)
+        os._exit(1)
+
+    threading.Thread(target=watch, name="s2r-exit-with-parent", daemon=True).start()
 
 
 def parameter_set(cfg: DictConfig):

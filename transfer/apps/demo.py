@@ -35,7 +35,7 @@ from omegaconf import DictConfig, OmegaConf
 from robots.graph import load_robot
 from transfer.apps.common import hydra_app
 from transfer.apps.eval import policy_factory
-from transfer.episodes import run_episode, summarize
+from transfer.episodes import measured_mean, run_episode, summarize
 from transfer.evaluate import evaluate
 from transfer.plots import plot_boards
 from transfer.report import format_table, write_report
@@ -67,9 +67,10 @@ def main(cfg: DictConfig, out: Path) -> dict:
         ttf = "-" if row["time_to_fall_s"] is None else f"{row['time_to_fall_s']:.1f}"
         print(f"{b.kind:10s} {row['speed_cm_s']:11.2f} {row['distance_m']:11.2f} {row['falls']:5d} {ttf:>15s}")
     falls = sum(int(r["falls"]) for r in rows)
-    print(f"mean speed {np.mean([r['speed_cm_s'] for r in rows]):.2f} cm/s, falls {falls}/{len(rows)} boards")
+    speed = measured_mean(np.array([r["speed_cm_s"] for r in rows]))
+    print(f"mean speed {speed:.2f} cm/s, falls {falls}/{len(rows)} boards")
     plot_boards(rows, out / "boards.png")
-    tour = {"rows": rows, "falls": falls, "speed_cm_s": float(np.mean([r["speed_cm_s"] for r in rows]))}
+    tour = {"rows": rows, "falls": falls, "speed_cm_s": speed, "diverged_episodes": int(m["diverged"].sum())}
 
     target = Target.from_config(cfg.target)
     methods = {"trot": lambda g, m: hydra.utils.instantiate(cfg.controller, graph=g, model=m)}

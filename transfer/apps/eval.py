@@ -74,5 +74,8 @@ def main(cfg: DictConfig, out: Path) -> dict:
         rows += evaluate(graph, target, factory, name, int(cfg.episodes), int(cfg.seed), cfg.nthread)
     report = write_report(rows, out, f"{graph.name} on {target.name}", np.random.default_rng(int(cfg.seed)))
     print(format_table(report["rows"]))
+    diverged = sum(bool(r.get("diverged")) for r in rows)
+    if diverged:
+        print(f"{diverged} of {len(rows)} episodes diverged (counted as failures, left out of speed and distance)")
     return {"robot": graph.name, "target": target.name, "methods": list(methods), "episodes": int(cfg.episodes),
-            **report}
+            "diverged_episodes": diverged, **report}

@@ -18,7 +18,7 @@ from omegaconf import DictConfig
 
 from robots.graph import load_robot
 from transfer.apps.common import hydra_app, parameter_set, terrain_spec
-from transfer.episodes import run_episode, summarize
+from transfer.episodes import measured_mean, run_episode, summarize
 from transfer.plots import plot_trajectory
 from transfer.sim import Sim
 
@@ -42,10 +42,11 @@ def main(cfg: DictConfig, out: Path) -> dict:
         "controller": cfg.controller._target_.rsplit(".", 1)[-1],
         "terrain": "flat" if terrain is None else f"{terrain.kind}/{terrain.height_cm}cm/seed{terrain.seed}",
         "duration_s": float(cfg.duration_s),
-        "speed_cm_s": float(np.mean(m["speed_cm_s"])),
-        "distance_m": float(np.mean(m["distance_m"])),
-        "lateral_drift_m": float(np.mean(m["lateral_drift_m"])),
+        "speed_cm_s": measured_mean(m["speed_cm_s"]),
+        "distance_m": measured_mean(m["distance_m"]),
+        "lateral_drift_m": measured_mean(m["lateral_drift_m"]),
         "falls": int(m["fell"].sum()),
+        "diverged_episodes": int(m["diverged"].sum()),
         "episodes": sim.num_envs,
         "energy_j": float(np.mean(m["energy_j"])),
     }
@@ -53,6 +54,7 @@ def main(cfg: DictConfig, out: Path) -> dict:
         f"{graph.name} {results['controller']} on {results['terrain']}: "
         f"speed {results['speed_cm_s']:.2f} cm/s, distance {results['distance_m']:.2f} m, "
         f"falls {results['falls']}/{sim.num_envs}, drift {results['lateral_drift_m']:+.3f} m"
+        + (f", diverged {results['diverged_episodes']}/{sim.num_envs} (no speed)" if results["diverged_episodes"] else "")
     )
     plot_trajectory(ep, out / "trajectory.png", title=f"{graph.name} · {results['terrain']}")
     if cfg.video:

@@ -37,7 +37,7 @@ import mujoco
 import numpy as np
 
 from robots.errors import UserError, did_you_mean
-from robots.params import Param, resolve, split_address
+from robots.params import LOWER_BOUNDS, Param, resolve, split_address
 from transfer.dr import distributions as dist
 
 if TYPE_CHECKING:
@@ -46,15 +46,10 @@ if TYPE_CHECKING:
 log = logging.getLogger(__name__)
 
 MODES = ("scale", "offset", "absolute")
-NONNEGATIVE = {
-    "body": ("mass", "inertia"),
-    "joint": ("damping", "frictionloss", "armature"),
-    "geom": ("friction", "torsional_friction", "rolling_friction"),
-    "actuator": ("kp", "kd", "torque_limit", "delay"),
-    "terrain": ("friction", "stiffness", "damping"),
-    "option": ("timestep",),
+NONNEGATIVE: dict[str, tuple[str, ...]] = {
+    kind: tuple(a for k, a in LOWER_BOUNDS if k == kind) for kind in dict.fromkeys(k for k, _ in LOWER_BOUNDS)
 }
-"""Attributes whose values must stay >= 0: a term whose support goes below 0 is an error."""
+"""Attributes whose values must stay >= 0 (robots.params.LOWER_BOUNDS): a term whose support goes below is an error."""
 
 Bound = float | Sequence[float]
 
