@@ -10,6 +10,7 @@ floor: member         # member: on the member's board; flat: the member's robot 
 episodes: 5           # per member (one Sim of this many environments)
 duration_s: null      # episode length [s]; null: the target's duration_s
 out: null             # the log; null: <run dir>/rollouts.mcap
+overwrite: false      # replace an existing out= (else the run refuses it and writes nothing)
 seed: 0
 nthread: null
 noise:                # Gaussian sensor noise on the logged qpos / qvel (truth stays in the sim)

@@ -132,7 +132,7 @@ def _check(args) -> None:
     graph = load_robot(args.name)
     report = check_dynamics(graph.robot_spec(), args.states, rng=np.random.default_rng(args.seed))
     model = graph.compile()
-    problems = check_limits(model, graph.nominal_qpos(model)) + graph.mass_warnings()
+    problems = check_limits(model, graph.nominal_qpos(model)) + graph.mass_problems()
     for line in report.summary_lines(args.tol):
         print(line)
     for p in problems:

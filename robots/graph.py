@@ -71,7 +71,9 @@ class JointEdge:
 
 
 MIN_BODY_MASS_KG = 1e-4
-"""Below this a moving body is taken as a modelling mistake (a missing <inertial>), not a part."""
+"""Below this a moving body is taken as a modelling gap (a missing <inertial>, a dummy link): a warning."""
+MIN_ROBOT_MASS_KG = 0.01
+"""Below this the whole robot is a modelling mistake: a failure of `s2r robot check`."""
 
 
 class BodyGraph:
@@ -82,17 +84,25 @@ class BodyGraph:
         model = self.robot_model  # compile once up front: errors surface at load
         self.bodies = tuple(_body_nodes(model, meta))
         self.joints = tuple(_joint_edges(model, meta))
-        for warning in self.mass_warnings():
+        for warning in self.light_bodies() + self.mass_problems():
             log.warning("%s: %s", meta.name, warning)
 
-    def mass_warnings(self) -> list[str]:
-        """Bodies that carry joints or geoms but (almost) no mass: their dynamics are not a robot's."""
+    def light_bodies(self) -> list[str]:
+        """Bodies that carry joints or geoms but (almost) no mass (often URDF dummy links)."""
         light = [b for b in self.bodies if b.mass < MIN_BODY_MASS_KG and (b.geoms or self._jointed(b.name))]
         if not light:
             return []
         names = ", ".join(f"{b.name} ({b.mass:.3g} kg)" for b in light[:4]) + (" ..." if len(light) > 4 else "")
         return [f"{len(light)} of {len(self.bodies)} bodies are nearly massless (< {MIN_BODY_MASS_KG:g} kg): "
                 f"{names}; give them masses and inertias in the model file"]
+
+    def mass_problems(self) -> list[str]:
+        """The robot as a whole is nearly massless: what it simulates is no robot (a `robot check` failure)."""
+        total = sum(b.mass for b in self.bodies)
+        if total >= MIN_ROBOT_MASS_KG:
+            return []
+        return [f"the robot is nearly massless ({total:.3g} kg in all, < {MIN_ROBOT_MASS_KG:g} kg): set the "
+                f"masses and inertias of its links in the model file"]
 
     def _jointed(self, body: str) -> bool:
         return any(j.child == body for j in self.joints)

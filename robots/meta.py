@@ -137,7 +137,7 @@ LIMITS.update({
                                              "damping", "frictionloss", "delay_s", "max_delay_s")}
     | {"voltage_v": _POSITIVE},
     GroundSpec: {"friction": _NONNEGATIVE, "stiffness_n_m": _POSITIVE, "damping_n_s_m": _NONNEGATIVE},
-    RobotMeta: {"timestep_s": _POSITIVE, "control_decimation": (1.0, False), "base_height_m": _POSITIVE},
+    RobotMeta: {"timestep_s": _POSITIVE, "control_decimation": (1.0, False), "base_height_m": _NONNEGATIVE},
 })
 
 

@@ -38,6 +38,7 @@ import yaml
 from robots.errors import UserError
 from robots.params import split_address
 from transfer.dr.param_terms import NONNEGATIVE
+from transfer.files import atomic_write_text
 
 UNIDENTIFIED = ("prior", "nominal")
 
@@ -108,7 +109,7 @@ class Estimate:
         path = Path(path)
         doc = {"robot": self.robot, "params": {a: _entry(p) for a, p in self.params.items()},
                "report": _plain(dict(self.report))}
-        path.write_text(yaml.safe_dump(doc, sort_keys=False))
+        atomic_write_text(path, yaml.safe_dump(doc, sort_keys=False))
         return path
 
     @staticmethod

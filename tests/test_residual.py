@@ -182,3 +182,18 @@ def test_model_files_round_trip_with_weights_only(data, tmp_path):
         ResidualModel.load(tmp_path / "missing.pt")
     with pytest.raises(UserError, match="unknown \\['qdd'\\].*did you mean 'qd'"):
         ResidualModel.build("mlp", lay.names, features=["qdd"])
+
+
+def test_a_fit_with_no_signal_is_flagged_and_switched_off(data):
+    """Labels with no structure (no sim gap, only noise): R² <= 0 on held-out episodes, zero output."""
+    rng = np.random.default_rng(0)
+    model = ResidualModel.build("mlp", data["layout"].names, hidden=(32, 32), members=3, robot="littledog")
+    noise = 1e-9 * rng.standard_normal(data["tau"].shape)
+    report = fit_residual(model, data["layout"], data["train"], noise, data["val"],
+                          1e-9 * rng.standard_normal(data["val_tau"].shape), TrainConfig(steps=200, batch=128, eval_every=100))
+    assert report["no_signal"] and report["val_r2"] <= 0
+    train = data["train"]
+    out = model.predict(data["layout"], train.qpos, train.qvel, train.ctrl, train.prev_ctrl)
+    assert np.all(out["tau"] == 0)
+    real = fitted("mlp", data, steps=100)
+    assert real.predict(data["layout"], train.qpos, train.qvel, train.ctrl, train.prev_ctrl)["tau"].any()

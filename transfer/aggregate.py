@@ -7,6 +7,11 @@ Collects the per-episode rows (`episodes.json`) of every finished run below DIR,
 the runs that failed (their `error.txt`) without stopping, and writes the combined
 report (`transfer.report.write_report`) and `results.json` (`rows`, `pairwise`,
 `failed`) into DIR/report (or --out).
+
+Runs are told apart by their resolved config (`config.yaml`: every override, the seed
+included, less where the run wrote its outputs): episodes of two runs with the same
+config are the same episodes (a sweep re-run into another directory) and count once;
+episodes of runs that differ in anything, a seed say, all count.
 """
 
 from __future__ import annotations
@@ -19,13 +24,32 @@ from pathlib import Path
 import numpy as np
 
 from robots.errors import UserError
+from transfer.files import write_json
 from transfer.report import format_table, write_report
 
 log = logging.getLogger(__name__)
 
 
+# keys of a resolved config that say where a run wrote, not what it ran
+WHERE_KEYS = ("run_dir", "out", "hydra")
+
+
+def run_key(run_dir: Path) -> str:
+    """What a run ran: a digest of its config.yaml without WHERE_KEYS; its path if it has none."""
+    import hashlib
+
+    import yaml
+
+    path = run_dir / "config.yaml"
+    if not path.is_file():
+        return str(run_dir.resolve())
+    cfg = yaml.safe_load(path.read_text()) or {}
+    what = {k: v for k, v in cfg.items() if k not in WHERE_KEYS} if isinstance(cfg, dict) else cfg
+    return hashlib.sha256(json.dumps(what, sort_keys=True, default=str).encode()).hexdigest()[:16]
+
+
 def collect(root: Path) -> tuple[list[dict], list[dict]]:
-    """(episode rows of finished runs, [{run, error}] of failed ones) below root."""
+    """(episode rows of finished runs, each with its `run_key`, [{run, error}] of failed ones) below root."""
     rows: list[dict] = []
     failed: list[dict] = []
     for path in sorted(root.rglob("episodes.json")):
@@ -36,7 +60,8 @@ def collect(root: Path) -> tuple[list[dict], list[dict]]:
         except json.JSONDecodeError as err:
             failed.append({"run": str(path.parent), "error": f"unreadable episodes.json: {err}"})
             continue
-        rows.extend(data if isinstance(data, list) else data.get("rows", []))
+        key = run_key(path.parent)
+        rows.extend({**r, "run_key": key} for r in (data if isinstance(data, list) else data.get("rows", [])))
     for path in sorted(root.rglob("error.txt")):
         lines = path.read_text().strip().splitlines()
         failed.append({"run": str(path.parent), "error": lines[-1] if lines else "failed"})
@@ -57,10 +82,10 @@ def main(argv: list[str]) -> None:
         raise UserError(f"{args.dir}: no finished evaluation runs (episodes.json) below it")
     out = args.out or args.dir / "report"
     out.mkdir(parents=True, exist_ok=True)
-    # the same episode may come from two runs (a re-run sweep): keep the first
+    # the same episode may come from two runs of one config (a re-run sweep): keep the first
     seen, unique = set(), []
     for r in rows:
-        key = (r["robot"], r["target"], r["member"], r["method"], r["episode"])
+        key = (r["run_key"], r["robot"], r["target"], r["member"], r["method"], r["episode"])
         if key not in seen:
             seen.add(key)
             unique.append(r)
@@ -69,5 +94,5 @@ def main(argv: list[str]) -> None:
     for f in failed:
         print(f"FAILED {f['run']}: {f['error']}")
     results = {**report, "failed": failed}
-    (out / "results.json").write_text(json.dumps(results, indent=2, default=float) + "\n")
+    write_json(out / "results.json", results)
     print(f"report in {out / 'report.md'}; {len(unique)} episodes, {len(failed)} failed runs")

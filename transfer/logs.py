@@ -38,6 +38,7 @@ from __future__ import annotations
 import dataclasses
 import json
 import logging
+import os
 import struct
 from collections import defaultdict
 from collections.abc import Mapping, Sequence
@@ -85,8 +86,14 @@ class LogWriter:
     Episodes may interleave (parallel simulations). `close()` (or leaving the `with`
     block, also on an exception) ends open episodes and writes the MCAP summary.
 
+    The file is opened at the first `begin_episode`, so a recorder that fails before it
+    (a bad input) writes nothing. An existing file is refused unless `overwrite=True`;
+    then the new log is written beside it and renamed over it when it closes, and a run
+    that fails leaves the old one as it was.
+
     Args:
-        path: the file to write (replaced).
+        path: the file to write.
+        overwrite: replace an existing file at path (else UserError).
         float_dtype: storage dtype of float signals (`time` is always float64).
         flush_every_s: data per block and chunk [s of episode time]; the most a kill loses.
         view_hz: rate of the Foxglove JSON channels (0: none).
@@ -94,26 +101,41 @@ class LogWriter:
     """
 
     def __init__(self, path: str | Path, *, float_dtype=np.float32, flush_every_s: float = 1.0,
-                 view_hz: float = 50.0, compression: str = "zstd"):
-        from mcap.writer import CompressionType, Writer
+                 view_hz: float = 50.0, compression: str = "zstd", overwrite: bool = False):
+        from mcap.writer import CompressionType
 
         kinds = {"zstd": CompressionType.ZSTD, "lz4": CompressionType.LZ4, "none": CompressionType.NONE}
         if compression not in kinds:
             raise ValueError(f"compression {compression!r}: choose one of {', '.join(kinds)}")
         self.path = Path(path)
+        if self.path.exists() and not overwrite:
+            raise UserError(f"{self.path} exists; give another out= or overwrite=true to replace it")
+        if self.path.is_dir():
+            raise UserError(f"{self.path} is a directory; out= names the log file to write")
+        self._compression = kinds[compression]
+        self._replace = self.path.exists()
         self.float_dtype = np.dtype(float_dtype)
         self.flush_every_s, self.view_hz = float(flush_every_s), float(view_hz)
-        self._file = self.path.open("wb")
-        # chunks end at block boundaries (flush); the size limit only guards huge blocks
-        self.mcap = Writer(self._file, chunk_size=64 << 20, compression=kinds[compression])
-        self.mcap.start(profile="", library=f"{LIBRARY} {FORMAT}/{VERSION}")
-        self.mcap.add_metadata(LOG_RECORD, {"format": FORMAT, "version": VERSION})
+        self.mcap: Any = None
         self._episodes: list[_Open] = []
         self._closed = False
+
+    def _open(self) -> None:
+        from mcap.writer import Writer
+
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        self._target = self.path.with_name(f".{self.path.name}.tmp") if self._replace else self.path
+        self._file = self._target.open("wb")
+        # chunks end at block boundaries (flush); the size limit only guards huge blocks
+        self.mcap = Writer(self._file, chunk_size=64 << 20, compression=self._compression)
+        self.mcap.start(profile="", library=f"{LIBRARY} {FORMAT}/{VERSION}")
+        self.mcap.add_metadata(LOG_RECORD, {"format": FORMAT, "version": VERSION})
 
     def begin_episode(self, meta: EpisodeMeta, recording: Mapping[str, Any] | None = None,
                       columns: Mapping[str, Sequence[str]] | None = None) -> int:
         """A new episode's index. columns: names of each signal's columns (default `qpos[3]`)."""
+        if self.mcap is None:
+            self._open()
         index = len(self._episodes)
         self._episodes.append(_Open(index, meta, dict(recording or {}), {k: list(v) for k, v in (columns or {}).items()}))
         return index
@@ -162,16 +184,27 @@ class LogWriter:
     def close(self) -> None:
         if self._closed:
             return
+        if self.mcap is None:
+            self._open()  # no episode: an empty, valid log
         for ep in self._episodes:
             self.end_episode(ep.index)
         self.mcap.finish()
         self._file.close()
         self._closed = True
+        if self._target != self.path:
+            os.replace(self._target, self.path)
 
     def __enter__(self) -> LogWriter:
         return self
 
-    def __exit__(self, *exc) -> None:
+    def __exit__(self, exc_type, *exc) -> None:
+        if exc_type is not None and (self.mcap is None or self._replace):
+            # failed before the first episode, or while replacing a log: leave the file as it was
+            self._closed = True
+            if self.mcap is not None:
+                self._file.close()
+                self._target.unlink(missing_ok=True)
+            return
         self.close()
 
     def _start(self, ep: _Open, signals: Mapping[str, np.ndarray]) -> None:
@@ -389,7 +422,8 @@ def read_log(path: str | Path, robot: str | None = None, require: Sequence[str] 
             episodes.append(ep)
             info.append(inf)
     if not end.complete and len(notes) == losses == 1:
-        notes.append("every episode ended and came back whole: no rows lost")
+        notes.append("every episode ended and came back whole: no rows lost" if records else
+                     "no episode had begun before the cut: the file holds no data")
     report = ReadReport(str(path), size, end.bytes_read, end.complete, end.chunks_ok, tuple(bad), tuple(notes))
     if report.recovered:
         log.warning("%s: %s", path, report.message)

@@ -101,9 +101,10 @@ def _check(rows: list[dict]) -> None:
             if key not in row:
                 raise ReportError(f"episode row {i}: missing key {key!r}{did_you_mean(key, row)}; "
                                   f"required keys: {', '.join(REQUIRED)}")
-        ident = tuple(row[k] for k in IDENTITY) + (row["episode"],)
+        # rows of several runs (seeds of a sweep) carry their run's `run_key` (transfer.aggregate)
+        ident = tuple(row[k] for k in IDENTITY) + (row["episode"], row.get("run_key"))
         if ident in seen:
-            raise ReportError(f"episode row {i}: duplicate episode {dict(zip(IDENTITY + ('episode',), ident))}")
+            raise ReportError(f"episode row {i}: duplicate episode {dict(zip(IDENTITY + ('episode', 'run_key'), ident))}")
         seen.add(ident)
 
 

@@ -73,7 +73,8 @@ log = logging.getLogger(__name__)
 COARSE_WINDOWS = 16
 """Round 0 (from the nominal values, the longest) fits on this many windows only."""
 MISFIT = 1.3
-"""A fit whose residual rms exceeds this many noise stds gets a warning about its intervals."""
+"""A fit whose residual rms exceeds this many noise stds is misspecified: the model cannot
+reproduce the logs, so its estimates absorb what it lacks and none counts as identified."""
 CONVERGED = 0.5
 """Rounds stop once one moves no Param by more than this fraction of its 95 % interval ..."""
 SETTLED = 0.01
@@ -187,10 +188,15 @@ def fit_trajectory(
             params[address] = delay.delay_estimate(problem, address, prof, "trajectory")
     report.update(rms_end=_rms(r), residual_rows=len(r), runtime_s=time.perf_counter() - t0,
                   data_s=problem.duration_s, seconds=clock.seconds)
-    if report["rms_end"] > MISFIT:
-        log.warning("the fitted model replays the logs to %.2f noise std, not ~1: the intervals cover the "
-                    "noise, not what the model cannot reproduce (contacts made or broken, unmodelled effects)",
-                    report["rms_end"])
+    report["misfit"] = bool(report["rms_end"] > MISFIT)
+    if report["misfit"]:
+        why = (f"misfit: the fitted model replays the logs to {report['rms_end']:.2f} noise std, not ~1 "
+               f"(> {MISFIT:g}); something the fitted Params cannot express differs (other Params, "
+               f"unmodelled effects), so the values are biased and the intervals cover only the noise")
+        log.warning(why)
+        report["verdict"] = why
+        params = {a: dataclasses.replace(p, identifiable=False, note=f"{why}; fit the other Params too"
+                                         if not p.note else f"{p.note}; {why}") for a, p in params.items()}
     return Estimate(problem.graph.name, params, report)
 
 

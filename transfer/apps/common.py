@@ -122,9 +122,10 @@ def exit_with_parent(poll_s: float = 0.5) -> None:
     import threading
     import time
 
-    if multiprocessing.parent_process() is None or _PARENT_WATCH:
+    parent_process = multiprocessing.parent_process()
+    if parent_process is None or parent_process.pid is None or _PARENT_WATCH:
         return
-    parent = os.getppid()
+    parent = parent_process.pid
     _PARENT_WATCH.append(parent)
 
     def watch() -> None:

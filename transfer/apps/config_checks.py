@@ -68,7 +68,13 @@ def check_value(key: str, value: Any, rule: Rule) -> None:
 
 
 def check_config(cfg: DictConfig) -> None:
-    """Check every top-level key of cfg that RULES knows."""
+    """Every mandatory value (`???`) given, and every top-level key of cfg that RULES knows in range."""
+    from omegaconf import OmegaConf
+
+    missing = sorted(k for k in OmegaConf.missing_keys(cfg) if not k.startswith("hydra"))
+    if missing:
+        raise UserError(f"{missing[0]} is required: give {missing[0]}=... on the command line"
+                        + (f" (also missing: {', '.join(missing[1:])})" if len(missing) > 1 else ""))
     for key, rule in RULES.items():
         if key in cfg:
             check_value(key, cfg.get(key), rule)

@@ -18,6 +18,7 @@ from collections import Counter
 
 import numpy as np
 
+from robots.errors import UserError
 from transfer.logs import LogContents, read_log
 
 
@@ -29,7 +30,11 @@ def main(argv: list[str]) -> None:
     info.add_argument("--episodes", action="store_true", help="one line per episode")
     args = parser.parse_args(argv)
     logging.getLogger("transfer.logs").setLevel(logging.ERROR)  # the summary states any recovery
-    print(summary(read_log(args.file), per_episode=args.episodes))
+    contents = read_log(args.file)
+    print(summary(contents, per_episode=args.episodes))
+    if not contents.episodes:
+        raise UserError(f"{args.file}: no episode could be read from it"
+                        + ("" if contents.report.complete else " (the file was cut off before any data)"))
 
 
 def summary(log: LogContents, per_episode: bool = False) -> str:
@@ -49,7 +54,8 @@ def summary(log: LogContents, per_episode: bool = False) -> str:
             f"{sum(e.steps for e in eps)} steps at {', '.join(rates)}",
             f"targets:   {_counts(e.meta.target or '-' for e in eps)}",
             f"control:   {_counts(e.meta.controller or '-' for e in eps)}",
-            f"physics:   dt {', '.join(sorted({f'{e.meta.timestep_s * 1e3:g} ms' for e in eps}))}, "
+            f"physics:   dt {', '.join(sorted({f'{e.meta.timestep_s * 1e3:g} ms' for e in eps}))}, control every "
+            f"{', '.join(sorted({f'{e.meta.control_dt_s * 1e3:g} ms' for e in eps}))}, "
             f"source {', '.join(sorted({e.meta.source for e in eps}))}",
             "signals:   " + ", ".join(f"{k} {_shape(v)} {v.dtype}" for k, v in eps[0].signals.items()),
         ]

@@ -14,7 +14,6 @@ history, timings) and `results.json` (the same without the history). Use the mod
 
 from __future__ import annotations
 
-import json
 import logging
 from pathlib import Path
 
@@ -23,6 +22,7 @@ from omegaconf import DictConfig, OmegaConf
 
 from robots.graph import load_robot
 from transfer.apps.common import hydra_app
+from transfer.files import write_json
 from transfer.residual.fit import TrainConfig
 from transfer.residual.pipeline import FitSettings, fit_from_logs
 
@@ -46,7 +46,7 @@ def main(cfg: DictConfig, out: Path) -> dict:
     logs = [cfg.logs] if isinstance(cfg.logs, str) else list(cfg.logs)
     model, report = fit_from_logs(graph, logs, settings(cfg))
     path = model.save(Path(cfg.out) if cfg.out else out / "residual.pt")
-    (out / "diagnostics.json").write_text(json.dumps(report, indent=2) + "\n")
+    write_json(out / "diagnostics.json", report)
     t, s = report["training"], report["seconds"]
     print(f"{graph.name} {model.kind} residual from {report['transitions']['train']} transitions "
           f"({report['episodes']['train']} episodes; {report['episodes']['val']} held out) against the "
@@ -54,6 +54,9 @@ def main(cfg: DictConfig, out: Path) -> dict:
     print(f"labels: mean |tau| {report['labels']['mean_abs_nm']:.4f} N·m, replay fit {report['labels']['fit_vel_error']:.2e}; "
           f"validation R² {t['val_r2']:.3f} (gated {t['val_r2_gated']:.3f}), gate mean {t['val_gate_mean']:.3f}; "
           f"label {s['label']:.1f} s, fit {s['fit']:.1f} s")
+    if t["no_signal"]:
+        print(f"no signal: the residual explains none of the held-out transitions (validation R² {t['val_r2']:.3g}); "
+              "these logs show no sim gap it can learn, so the model is saved switched off (zero output)")
     summary = {k: v for k, v in report.items() if k != "training"}
     summary["training"] = {k: v for k, v in t.items() if k != "history"}
     return {**summary, "model": str(path)}

@@ -75,7 +75,7 @@ def main(cfg: DictConfig, out: Path) -> dict:
         raise UserError(f"floor={floor}: unknown; floor=member (the member's board) or floor=flat (the flat floor)")
     start, rows = time.perf_counter(), 0
     with LogWriter(path, float_dtype=np.dtype(cfg.log.float_dtype), flush_every_s=float(cfg.log.flush_every_s),
-                   view_hz=float(cfg.log.view_hz)) as writer:
+                   view_hz=float(cfg.log.view_hz), overwrite=bool(cfg.overwrite)) as writer:
         for n, (k, member) in enumerate(members):
             variant = with_touch_sensors(member.robot_variant(graph))
             if base == "fixed":
@@ -203,13 +203,15 @@ def columns(model: mujoco.MjModel) -> dict[str, list[str]]:
 def _meta(sim: Sim, graph: BodyGraph, member: Member, target: Target, controller, seed: int, env: int) -> EpisodeMeta:
     model = sim.model
     ids = np.array([env])
+    # the environment's own timestep: a member (or set=) may override option/timestep
+    timestep = float(sim.read("option/timestep", ids).ravel()[0])
     return EpisodeMeta(
         robot=graph.name, controller=_name(controller), seed=seed,
         params={address: sim.read(address, ids)[0].ravel().tolist() for address in member.values},
         target=f"{target.name}/{member.name}",
         joint_names=tuple(model.joint(j).name for j in range(model.njnt)),
         actuator_names=tuple(model.actuator(i).name for i in range(model.nu)),
-        feet=tuple(graph.meta.feet), timestep_s=float(model.opt.timestep), control_dt_s=sim.dt, source="sim",
+        feet=tuple(graph.meta.feet), timestep_s=timestep, control_dt_s=timestep * sim.decimation, source="sim",
     )
 
 

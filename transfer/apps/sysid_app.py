@@ -156,6 +156,8 @@ def table(estimate, data_s: float, runtime_s: float) -> str:
             value, ci, err = "not identified", f"(prior {p.prior[0]:.3g}..{p.prior[1]:.3g})", ""
             flag = f"no: {p.note}"
         lines.append(f"{address:28s} {value:>12s} {ci:>26s} {truth:>10s} {err:>8s}  {flag}")
+    if estimate.report.get("misfit"):
+        lines.append(f"verdict: {estimate.report['verdict']}")
     return "\n".join(lines)
 
 
@@ -171,7 +173,9 @@ def results(estimate, runtime_s: float, data_s: float) -> dict:
             entry["ci_contains_truth"] = p.covers_truth()
         params[address] = entry
     report = {k: v for k, v in estimate.report.items() if k not in ("rounds", "delay")}
-    return {"robot": estimate.robot, "runtime_s": runtime_s, "data_s": data_s, "params": params, "report": report}
+    verdict = "misfit" if estimate.report.get("misfit") else "fit"
+    return {"robot": estimate.robot, "runtime_s": runtime_s, "data_s": data_s, "verdict": verdict,
+            "misfit": bool(estimate.report.get("misfit")), "params": params, "report": report}
 
 
 def _report(problem, estimate, out: Path, cfg: DictConfig) -> None:

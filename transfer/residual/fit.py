@@ -56,6 +56,10 @@ def _stats(x: torch.Tensor, dims: tuple[int, ...]) -> tuple[torch.Tensor, torch.
     return x.mean(dim=dims), torch.where(std > 1e-6, std, torch.ones_like(std))
 
 
+MIN_VAL_R2 = 0.0
+"""A fit whose validation R² is not above this learnt nothing: it is switched off (zero output)."""
+
+
 def fit_residual(model: ResidualModel, layout: JointLayout, train: Transitions, train_tau: np.ndarray,
                  val: Transitions | None, val_tau: np.ndarray | None, cfg: TrainConfig = TrainConfig(),
                  quantile: float = 0.99) -> dict:
@@ -114,7 +118,16 @@ def fit_residual(model: ResidualModel, layout: JointLayout, train: Transitions, 
     seconds = time.perf_counter() - start
     log.info("fitted %s residual: val R² %.3f (gated %.3f), best step %d of %d, %.1f s", model.kind, r2, r2_gated,
              best_step, cfg.steps, seconds)
+    no_signal = not r2 > MIN_VAL_R2
+    if no_signal:
+        # worse than predicting the mean on held-out transitions: nothing learnt, fall back to physics
+        with torch.no_grad():
+            model.zero()
+        log.warning("the residual explains none of the validation transitions (R² %.3g <= %g): no sim gap it can "
+                    "learn from these logs; the model is saved switched off (zero output, the physics alone)",
+                    r2, MIN_VAL_R2)
     return {"kind": model.kind, "train_transitions": len(yt), "val_transitions": len(yv), "val_r2": r2,
+            "no_signal": no_signal,
             "val_r2_gated": r2_gated, "val_gate_mean": float(g.mean()), "val_gate_zero_fraction": float((g == 0).float().mean()),
             "best_step": best_step, "best_val_loss": best_loss, "seconds": seconds, "history": history,
             "distance_threshold": float(model.gate.distance_threshold), "std_threshold": float(model.gate.std_threshold)}

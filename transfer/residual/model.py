@@ -32,6 +32,7 @@ import torch
 from torch import nn
 
 from robots.errors import UserError
+from transfer.files import atomic_torch_save
 from transfer.residual.features import (
     BASE_DIM,
     DEFAULT_FEATURES,
@@ -143,7 +144,7 @@ class ResidualModel(nn.Module):
         path = Path(path)
         path.parent.mkdir(parents=True, exist_ok=True)
         state = {k: v.detach().cpu() for k, v in self.state_dict().items()}
-        torch.save({"format": FORMAT, "version": VERSION, "config": self.config, "state_dict": state}, path)
+        atomic_torch_save({"format": FORMAT, "version": VERSION, "config": self.config, "state_dict": state}, path)
         return path
 
     @staticmethod
