@@ -39,6 +39,7 @@ Python loop is over reward terms.
 from __future__ import annotations
 
 import logging
+from typing import Any
 
 import numpy as np
 import torch
@@ -166,16 +167,16 @@ class LocomotionEnv(VecEnv):
         done = fell | time_out
         for k, v in terms.items():
             self._episode_sums.setdefault(k, np.zeros(self.num_envs))[:] += v
-        extras = {"time_outs": torch.as_tensor(time_out & ~fell), "log": {}}
+        extras: dict[str, Any] = {"time_outs": torch.as_tensor(time_out & ~fell), "log": {}}
         ids = np.flatnonzero(done)
         if len(ids):
             if self.final_obs:
                 extras["final_obs"] = self._tensordict(self._observe())
-            extras["log"] = self._episode_log(ids, fell)
+            extras["log"] = {**self._episode_log(ids, fell),
+                             "/episode/diverged_rate": float(self.sim.diverged[ids].mean())}
             self.episodes_fell += int(fell[ids].sum())
             self.episodes_ended += len(ids)
             self.episodes_diverged += int(self.sim.diverged[ids].sum())
-            extras["log"]["/episode/diverged_rate"] = float(self.sim.diverged[ids].mean())
             self._reset_envs(ids)
         resample = (self._ep_len % self.resample_steps == 0) & ~done
         if resample.any():
