@@ -22,7 +22,9 @@ from __future__ import annotations
 import argparse
 import contextlib
 import json
+import logging
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -120,6 +122,7 @@ def sweep_case(work: Path, rng: np.random.Generator) -> tuple[bool, str]:
     t_kill = kill_at(proc, 0.0)
     time.sleep(2.0)
     alive = [p for p in workers if _busy(p)]
+    idle = [p for p in workers if p not in alive and os.path.exists(f"/proc/{p}")]
     for p in workers:  # idle orphans wait for loky's idle timeout: end them here
         with contextlib.suppress(ProcessLookupError):
             os.kill(p, signal.SIGKILL)
@@ -129,12 +132,13 @@ def sweep_case(work: Path, rng: np.random.Generator) -> tuple[bool, str]:
     mixed = []
     for p in done:
         cfg = (p.parent / "config.yaml").read_text()
-        seed = p.parent.name.split("seed=")[-1]
+        seed = re.search(r"seed=(\d+)", p.parent.name).group(1)  # type: ignore[union-attr]
         if f"seed: {seed}\n" not in cfg:
             mixed.append(p.parent.name)
     ok = res.returncode == 0 and not late and not mixed and len(done) == 4
-    return ok and not alive, (f"jobs finished after the kill: {late or 0}; workers busy 2 s after: {alive or 0}; "
-                              f"re-run completed {len(done)}/4, mixed: {mixed or 0}")
+    return ok and not alive, (f"jobs finished after the kill: {late or 0}; workers busy 2 s after: {alive or 0} "
+                              f"(idle, never given a job: {len(idle)}); re-run completed {len(done)}/4, "
+                              f"mixed: {mixed or 0}")
 
 
 def _loky_children(pid: int) -> list[int]:
@@ -165,6 +169,7 @@ def main() -> None:
     parser.add_argument("--seed", type=int, default=0)
     args = parser.parse_args()
     rng = np.random.default_rng(args.seed)
+    logging.getLogger("transfer.logs").setLevel(logging.ERROR)  # each recovery is summarized in the kill's line
     failures: dict[str, int] = {}
     for kind in args.kinds:
         failures[kind] = 0
