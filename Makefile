@@ -33,9 +33,11 @@ demo: $(STAMP)
 test: $(STAMP)
 	$(BIN)/python -m pytest -q tests
 
+# lint, types, and the contracts: imports run down the layers, every imported package is declared
 check: $(STAMP)
 	$(BIN)/ruff check robots transfer policies sysid tests benchmarks
 	$(BIN)/mypy
+	$(BIN)/python -m pytest -q tests/test_layering.py tests/test_dependencies.py
 
 # regenerate requirements.lock (then `make test` and commit both)
 lock: $(STAMP)

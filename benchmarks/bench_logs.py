@@ -26,9 +26,9 @@ from mcap.reader import make_reader
 from mcap.writer import Writer
 
 from robots.graph import load_robot
-from transfer.apps.rollout import record, with_touch_sensors
 from transfer.excitation import ExcitationController
 from transfer.logs import LogWriter, read_log, write_log
+from transfer.recorder import record, with_touch_sensors
 from transfer.rollouts import Episode, EpisodeMeta
 from transfer.sim import Sim
 

@@ -1,5 +1,5 @@
 # s2r adapt eval: adaptive vs DR-only vs oracle vs no DR on held-out targets, with the
-# online estimator's calibration and latency (transfer/adapt/study.py)
+# online estimator's calibration and latency (transfer/apps/adapt_eval.py)
 defaults:
   - robot: littledog
   - _self_

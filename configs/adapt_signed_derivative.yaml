@@ -1,5 +1,5 @@
 # s2r adapt signed_derivative: the LittleDog step-up maneuver adapted to a target by
-# signed-derivative policy search (transfer/adapt/sd_app.py, signed_derivative.py, step_climb.py)
+# signed-derivative policy search (transfer/apps/adapt_signed_derivative.py, transfer/adapt/signed_derivative.py, step_climb.py)
 defaults:
   - robot: littledog
   - target: littledog_payload   # the stand-in for the real robot: its Params, not its boards

@@ -1,4 +1,4 @@
-# s2r train: PPO with rsl_rl on the batched simulator (policies/train_app.py)
+# s2r train: PPO with rsl_rl on the batched simulator (transfer/apps/train.py, policies/train_job.py)
 defaults:
   - robot: littledog
   - task: walk

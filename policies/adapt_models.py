@@ -7,7 +7,7 @@
 
 As in RMA (Kumar et al. 2021): the teacher is rsl_rl's `MLPModel` whose input is the
 normalized proprioception (`policy` group) concatenated with a latent z = encoder(true
-Params), the encoder an MLP over the `privileged` group (`transfer.adapt.privileged`).
+Params), the encoder an MLP over the `privileged` group (`transfer.privileged`).
 The student has the same MLP head, normalizer and encoder, copied from the teacher and
 frozen (`adopt`), and an adaptation module over the `history` group: each of the
 `history_len` policy observations is normalized by the teacher's normalizer, embedded

@@ -7,7 +7,7 @@
 Phase 1 trains `TeacherModel` (`policies.adapt_models`) with rsl_rl's PPO through the
 shared loop of `policies.training` (`time_budget_s`, `max_iterations`, nominal checks):
 the actor reads `policy` and the `privileged` group (the true Params of each
-environment, `transfer.adapt.privileged`), the critic reads `critic`. It lands in
+environment, `transfer.privileged`), the critic reads `critic`. It lands in
 `run_dir/teacher`. Phase 2 builds the env again with a `history` group of
 `adapt.history_len` steps and runs rsl_rl's `DistillationRunner` with the
 `LatentRegression` algorithm (`policies.adapt_algorithm`): the student, with the
@@ -48,7 +48,7 @@ from policies.training import (
 )
 from robots.errors import UserError
 from robots.graph import load_robot
-from transfer.adapt.privileged import PrivilegedParams
+from transfer.privileged import PrivilegedParams
 
 log = logging.getLogger(__name__)
 
@@ -60,7 +60,7 @@ def train_adaptive(cfg: DictConfig, out: Path) -> dict:
     """Both phases into out (see module docstring); the results dict."""
     import hydra
 
-    from policies.train_app import build_env
+    from policies.train_job import build_env
 
     if cfg.resume:
         raise UserError("resume=true is not supported with adapt=...; start a new run_dir")

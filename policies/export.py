@@ -17,13 +17,11 @@ import logging
 from pathlib import Path
 
 import torch
-from omegaconf import DictConfig
 
 from policies.controller import deployed_checkpoint, load_actor
 from robots.errors import require
 from robots.graph import load_robot
 from robots.params import resolve
-from transfer.apps.common import hydra_app
 from transfer.tasks.walk import WalkLayout
 from transfer.terrain import compile_world
 
@@ -70,12 +68,3 @@ def export(run_dir: Path, out: Path) -> dict:
     }
     (out / "policy_meta.json").write_text(json.dumps(meta, indent=2) + "\n")
     return meta
-
-
-@hydra_app("export")
-def main(cfg: DictConfig, out: Path) -> dict:
-    dest = Path(cfg.run) / "export" if cfg.out is None else Path(cfg.out)
-    meta = export(Path(cfg.run), dest)
-    print(f"exported {meta['robot']} policy ({meta['checkpoint']}, obs {meta['obs_dim']}, "
-          f"{len(meta['joint_order'])} joints at {meta['control_rate_hz']:g} Hz) to {dest}")
-    return {"onnx": str(dest / "policy.onnx"), "torchscript": str(dest / "policy.pt"), **meta}

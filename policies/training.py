@@ -121,6 +121,8 @@ def train(runner, env, graph, task, out: Path, budget: TrainBudget, walk: WalkCh
     make_saves_atomic(runner)
     start_it = completed_iterations(runner)
     state = TrainState.load(out) if start_it > 0 else TrainState()
+    # rows of chunks after the checkpoint resumed from (a kill between a chunk and its save) are redone
+    state.history = [r for r in state.history if r["iteration"] <= start_it]
     header = _run_header(out)
     curriculum = _Curriculum.of(env, seed)
     t0 = time.perf_counter()

@@ -8,10 +8,10 @@ from tensordict import TensorDict
 from policies.adapt_models import StudentModel, TeacherModel
 from robots.graph import load_robot
 from transfer.adapt import estimates
-from transfer.adapt.privileged import PrivilegedParams
 from transfer.dr import build_dr
 from transfer.env import LocomotionEnv
 from transfer.parameter_set import ParameterSet
+from transfer.privileged import PrivilegedParams
 from transfer.sim import Sim
 from transfer.tasks.walk import WalkTask
 

@@ -56,7 +56,7 @@ def test_train_adapt_runs_both_phases_and_saves_a_deployable_student(run):
 
 def test_adaptive_and_oracle_evaluate_on_the_same_episodes(run):
     from transfer.adapt.oracle import Oracle
-    from transfer.adapt.study import pooled_comparison
+    from transfer.apps.adapt_eval import pooled_comparison
     from transfer.apps.eval import policy_factory
 
     graph = load_robot("littledog")
@@ -82,7 +82,7 @@ def test_calibration_couples_open_intervals_and_never_loses_coverage_by_it(run, 
     from hydra import initialize_config_module
     from omegaconf import OmegaConf
 
-    from transfer.adapt.study import _calibration
+    from transfer.apps.adapt_eval import _calibration
 
     cfg = OmegaConf.create({"seed": 0, "targets": ["littledog_extrap"],
                             "calibration": {"at_s": 0.4, "duration_s": 0.5, "dr_episodes": 4, "member_episodes": 2,

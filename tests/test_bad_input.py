@@ -394,7 +394,7 @@ def test_log_info_of_a_file_cut_before_any_data_is_one_line(tmp_path):
 
 
 def test_a_log_under_a_timestep_override_is_labelled_with_its_rate(littledog):
-    from transfer.apps.rollout import _meta
+    from transfer.recorder import episode_meta
     from transfer.sim import Sim
     from transfer.targets import Target
 
@@ -402,7 +402,7 @@ def test_a_log_under_a_timestep_override_is_labelled_with_its_rate(littledog):
     member = target.members[0]
     sim = Sim(littledog, 1, nthread=1)
     sim.apply(member.pset)
-    meta = _meta(sim, littledog, member, target, lambda *a: None, 0, 0)
+    meta = episode_meta(sim, littledog, member.name, member.values, target.name, "x", 0, 0)
     assert meta.timestep_s == pytest.approx(0.004)
     assert 1.0 / meta.control_dt_s == pytest.approx(50.0)
 

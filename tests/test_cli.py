@@ -102,3 +102,18 @@ def test_bad_input_is_one_line_without_traceback(args, fragments, tmp_path, brok
     assert len(lines) == 1, r.stderr
     for fragment in fragments:
         assert fragment in lines[0]
+
+
+def test_help_lists_every_registered_command_and_each_resolves_to_an_app(tmp_path):
+    import importlib
+
+    from transfer.cli import APPS, UTILITIES
+
+    r = s2r("--help", cwd=tmp_path)
+    assert r.returncode == 0
+    listed = {line[2:].split("  ")[0].strip() for line in r.stdout.splitlines() if line.startswith("  ")}
+    assert listed == {" ".join(w) for w in APPS} | set(UTILITIES)
+    for words, (module, _) in APPS.items():
+        assert callable(importlib.import_module(module).main), words
+    for name, (module, _) in UTILITIES.items():
+        assert callable(importlib.import_module(module).main), name

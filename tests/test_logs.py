@@ -244,7 +244,7 @@ def test_multisine_and_chirp_stay_in_amplitude_and_band(littledog):
 
 
 def test_record_logs_truth_noise_and_contacts(littledog, tmp_path):
-    from transfer.apps.rollout import record, with_touch_sensors
+    from transfer.recorder import columns, episode_meta, label, record, with_touch_sensors
     from transfer.sim import Sim
     from transfer.targets import Target
 
@@ -256,10 +256,9 @@ def test_record_logs_truth_noise_and_contacts(littledog, tmp_path):
         sim.apply(target.members[0].pset)
         exc = ExcitationController(graph, sim.model, amplitude_rad=0.05)
         with LogWriter(tmp_path / f"{std}.mcap") as w:
-            from transfer.apps.rollout import _meta, columns
-
-            ids = [w.begin_episode(_meta(sim, graph, target.members[0], target, exc, 0, e), {}, columns(sim.model))
-                   for e in range(2)]
+            member = target.members[0]
+            ids = [w.begin_episode(episode_meta(sim, graph, member.name, member.values, target.name, label(exc), 0, e),
+                                   {}, columns(sim.model)) for e in range(2)]
             record(sim, exc, 50, w, ids, {"qpos_std": std, "qvel_std": 0.0}, np.random.default_rng(0))
         runs[std] = read_log(tmp_path / f"{std}.mcap", robot="littledog", require=["contacts", "sensordata"])
     clean, noisy = runs[0.0].episodes[0], runs[0.01].episodes[0]

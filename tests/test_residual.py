@@ -94,7 +94,10 @@ def test_zero_residual_leaves_the_training_env_bit_identical(littledog, tmp_path
 
     path = ResidualModel.build("mlp", JointLayout.from_model(littledog, littledog.compile()).names,
                                members=2).zero().save(tmp_path / "zero.pt")
-    envs = [LocomotionEnv(littledog, WalkTask(), 2, seed=1, nthread=1, residual=r) for r in (None, str(path))]
+    from transfer.residual.hook import residual_hook
+
+    envs = [LocomotionEnv(littledog, WalkTask(), 2, seed=1, nthread=1, step_hooks=h)
+            for h in ((), (residual_hook(str(path)),))]
     actions = torch.as_tensor(np.random.default_rng(0).uniform(-1, 1, (10, 2, envs[0].num_actions)), dtype=torch.float32)
     for a in actions:
         outs = [env.step(a) for env in envs]

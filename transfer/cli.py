@@ -27,65 +27,56 @@ from robots.errors import UserError, did_you_mean
 os.environ.setdefault("MUJOCO_GL", "egl")
 CONFIG_DIR = Path(__file__).resolve().parents[1] / "configs"
 
-# subcommand words -> module whose `main()` is the Hydra app (its config: configs/<name>.yaml)
-APPS: dict[tuple[str, ...], str] = {
-    ("run",): "transfer.apps.run",
-    ("bench", "sim"): "transfer.apps.bench_sim",
-    ("demo",): "transfer.apps.demo",
-    ("eval",): "transfer.apps.eval",
-    ("target", "show"): "transfer.apps.target_show",
-    ("train",): "policies.train_app",
-    ("export",): "policies.export",
-    ("bench", "train"): "policies.bench_train",
-    ("experiment", "hopper_dr"): "transfer.apps.hopper_dr",
-    ("dr", "show"): "transfer.apps.dr_show",
-    ("rollout",): "transfer.apps.rollout",
-    ("residual", "fit"): "transfer.apps.residual_fit",
-    ("residual", "eval"): "transfer.apps.residual_eval",
-    ("adapt", "eval"): "transfer.adapt.study",
-    ("adapt", "signed_derivative"): "transfer.adapt.sd_app",
-    ("sysid",): "transfer.apps.sysid_app",
+# subcommand words -> (module whose `main()` is the Hydra app (its config: configs/<name>.yaml), what it does)
+APPS: dict[tuple[str, ...], tuple[str, str]] = {
+    ("run",): ("transfer.apps.run", "run a baseline controller on a robot and board: speed, falls, plot, video"),
+    ("demo",): ("transfer.apps.demo", "the main job (make demo)"),
+    ("eval",): ("transfer.apps.eval", "controllers and trained policies on every member of a held-out target"),
+    ("train",): ("transfer.apps.train", "train a policy (PPO or SAC on rsl_rl; adapt=rma: teacher and student)"),
+    ("export",): ("transfer.apps.export", "a trained policy as ONNX + TorchScript with deployment metadata"),
+    ("rollout",): ("transfer.apps.rollout", "record a controller or excitation under a target to MCAP"),
+    ("sysid",): ("transfer.apps.sysid_app", "identify Params from logs: values, 95% intervals, flags, a DR around them"),
+    ("residual", "fit"): ("transfer.apps.residual_fit", "learn a gated residual dynamics model from target logs"),
+    ("residual", "eval"): ("transfer.apps.residual_eval", "nominal / identified / sim + residual on held-out logs"),
+    ("adapt", "eval"): ("transfer.apps.adapt_eval", "adaptive vs dr vs oracle vs none on held-out targets"),
+    ("adapt", "signed_derivative"): ("transfer.apps.adapt_signed_derivative",
+                                     "LittleDog's signed-derivative policy search on a maneuver"),
+    ("dr", "show"): ("transfer.apps.dr_show", "a DR config's terms with their absolute bounds"),
+    ("target", "show"): ("transfer.apps.target_show", "a held-out target's values and its coverage by a DR"),
+    ("experiment", "hopper_dr"): ("transfer.apps.hopper_dr", "the seed's 1-D hopper domain-randomization experiment"),
+    ("bench", "sim"): ("transfer.apps.bench_sim", "raw mujoco.batch vs framework env-step throughput"),
+    ("bench", "train"): ("transfer.apps.bench_train", "raw physics vs collection with the policy, update time, time to walk"),
 }
-# utility subcommands with plain flags -> module whose `main(argv)` runs them
-UTILITIES: dict[str, str] = {
-    "robot": "robots.cli",
-    "report": "transfer.aggregate",
-    "log": "transfer.apps.log_info",
+# utility subcommands with plain flags -> (module whose `main(argv)` runs them, what they do)
+UTILITIES: dict[str, tuple[str, str]] = {
+    "robot": ("robots.cli", "list | show NAME | check NAME_OR_PATH | add PATH --name NAME (s2r robot -h)"),
+    "report": ("transfer.aggregate", "DIR: one per-body report over every run under DIR"),
+    "log": ("transfer.apps.log_info", "info FILE: a rollout log's robot, episodes, signals, rates, recovery"),
 }
-USAGE = """usage: s2r COMMAND ...
 
-commands:
-  robot list|show|check|add   inspect, check and import robots (s2r robot -h)
-  run                          run a baseline controller on a robot (Hydra app)
-  bench sim                    raw mujoco.batch vs framework env-step throughput
-  dr show                      list a DR config's terms with absolute bounds (Hydra app)
-  experiment hopper_dr         the seed's 1-D hopper domain-randomization experiment
-  demo                         the main job (make demo)
-  eval                         a controller on every member of a held-out target
-  rollout                      record a controller or excitation under a target to MCAP
-  log info FILE                a rollout log: robot, episodes, signals, rates, recovery
-  residual fit logs=[...]      learn a gated residual dynamics model from target logs
-  residual eval model=... logs=[...]   nominal / identified / sim + residual on held-out logs
-  report DIR                   one per-body report over every run under DIR
-  target show NAME dr=...      a held-out target's values and its coverage by a DR
-  sysid logs=[...] params=[...]  identify Params from logs: values, 95% intervals, flags, a DR around them
-  adapt eval run=DIR ...       adaptive vs dr vs oracle vs none on held-out targets; estimator checks
-  adapt signed_derivative      LittleDog's signed-derivative policy search on a maneuver (target=...)
-"""
+
+def usage() -> str:
+    """The help text: every command, from the two tables above."""
+    rows = [(name, text) for name, (_, text) in UTILITIES.items()]
+    rows += [(" ".join(words), text) for words, (_, text) in APPS.items()]
+    width = max(len(name) for name, _ in rows) + 2
+    lines = ["usage: s2r COMMAND ...", "", "commands:"] + [f"  {name:{width}s}{text}" for name, text in rows]
+    lines += ["", "Experiment commands take Hydra overrides (key=value, -m for sweeps); see the README."]
+    return "\n".join(lines)
 
 
 def main(argv: list[str] | None = None) -> None:
     argv = list(sys.argv[1:] if argv is None else argv)
     if not argv or argv[0] in ("-h", "--help"):
-        print(USAGE)
+        print(usage())
         sys.exit(0 if argv else 2)
     if argv[0] in UTILITIES:
         import importlib
 
-        utility = importlib.import_module(UTILITIES[argv[0]])
+        utility = importlib.import_module(UTILITIES[argv[0]][0])
         _guard(lambda: utility.main(argv[1:]))
         return
-    for words, module in sorted(APPS.items(), key=lambda kv: -len(kv[0])):
+    for words, (module, _) in sorted(APPS.items(), key=lambda kv: -len(kv[0])):
         if tuple(argv[: len(words)]) == words:
             _run_app(words, module, _with_user_configs(argv[len(words) :]))
             return

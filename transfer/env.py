@@ -14,12 +14,12 @@ Observation groups (`num_envs` rows each):
 - `history` (if `history_len` > 0): the last `history_len` policy observations,
   oldest first, flattened; for adaptation modules.
 - `privileged` (if the DR randomizes Params): the compact privileged vector of
-  `transfer.adapt.privileged`, one normalized number per DR'd kind of Param (trunk mass,
+  `transfer.privileged`, one normalized number per DR'd kind of Param (trunk mass,
   friction, kp, ...), for a teacher's encoder (`policies.adapt_models`).
 
-`residual=PATH` (a model of `s2r residual fit`) adds its gated torque to every control
-step (`transfer.residual.hook`): the policy trains in MuJoCo + Δ. Without it the
-simulation is unchanged.
+`step_hooks` run after the DR's own on every control step: `s2r train residual=PATH`
+passes the gated torque of a `s2r residual fit` model (`transfer.residual.hook`), so the
+policy trains in MuJoCo + Δ. Without hooks the simulation is unchanged.
 
 Commands are (vx, yaw) per environment, redrawn every `task.resample_s`; with a heading
 task the yaw entry is a target heading and the policy sees, and is rewarded for, the
@@ -47,7 +47,7 @@ from rsl_rl.env import VecEnv
 from tensordict import TensorDict
 
 from robots.graph import BodyGraph
-from transfer.adapt.privileged import PrivilegedParams
+from transfer.privileged import PrivilegedParams
 from transfer.sim import Sim
 from transfer.tasks.walk import WalkLayout, WalkTask, proprio
 
@@ -59,7 +59,7 @@ class LocomotionEnv(VecEnv):
 
     def __init__(self, graph: BodyGraph, task: WalkTask, num_envs: int, dr=None, terrain=None,
                  seed: int = 0, nthread: int | None = None, history_len: int = 0, device: str = "cpu",
-                 residual: str | None = None, final_obs: bool = False):
+                 step_hooks: tuple = (), final_obs: bool = False):
         self.graph, self.task, self.dr = graph, task, dr
         self.final_obs = final_obs
         self.num_envs = int(num_envs)
@@ -69,12 +69,8 @@ class LocomotionEnv(VecEnv):
         hooks = dr.reset_hooks() if dr is not None else ()
         steps = dr.step_hooks() if dr is not None else ()
         self._nthread = nthread
-        self._residual_hook = None
-        if residual is not None:  # MuJoCo + Δ: the gated residual torque, after the DR's own hooks
-            from transfer.residual.hook import residual_hook
-
-            self._residual_hook = residual_hook(residual)
-            steps = (*steps, self._residual_hook)
+        self._extra_steps = tuple(step_hooks)
+        steps = (*steps, *self._extra_steps)
         self.sim = Sim(graph, self.num_envs, terrain=terrain, nthread=nthread, seed=seed,
                        reset_hooks=hooks, step_hooks=steps)
         self.has_terrain = terrain is not None
@@ -117,9 +113,7 @@ class LocomotionEnv(VecEnv):
         should randomize the same Params (a widened copy of it).
         """
         self.dr = dr
-        hooks, steps = dr.reset_hooks(), dr.step_hooks()
-        if self._residual_hook is not None:
-            steps = (*steps, self._residual_hook)
+        hooks, steps = dr.reset_hooks(), (*dr.step_hooks(), *self._extra_steps)
         if terrain is not None:
             self.sim = Sim(self.graph, self.num_envs, terrain=terrain, nthread=self._nthread,
                            seed=int(self.rng.integers(2**31)), reset_hooks=hooks, step_hooks=steps)

@@ -9,7 +9,7 @@ Sim may hold several members (each environment on its member's model, Params com
 in), so the true Params cannot be read from `model`. The oracle is therefore built per
 member, from the member's ParameterSet resolved against the robot's nominal compiled
 model (`PrivilegedParams.of_parameter_set`), exactly what a member's model holds;
-`transfer.adapt.study` evaluates each member as a one-member target for that reason.
+`transfer.apps.adapt_eval` evaluates each member as a one-member target for that reason.
 """
 
 from __future__ import annotations
@@ -21,8 +21,8 @@ import numpy as np
 import torch
 from tensordict import TensorDict
 
-from transfer.adapt.privileged import PrivilegedParams
 from transfer.parameter_set import ParameterSet
+from transfer.privileged import PrivilegedParams
 
 
 class WithContext(torch.nn.Module):

@@ -134,35 +134,3 @@ def exit_with_parent(poll_s: float = 0.5) -> None:
         os._exit(1)
 
     threading.Thread(target=watch, name="s2r-exit-with-parent", daemon=True).start()
-
-
-def parameter_set(cfg: DictConfig):
-    """The ParameterSet of the `set={addr: value}` override (empty if none)."""
-    from transfer.parameter_set import ParameterSet
-
-    raw = cfg.get("set")
-    if not raw:
-        return ParameterSet()
-    if not isinstance(raw, DictConfig):
-        raise UserError(f"set={raw!r} is not a dict; write set={{body/trunk/mass:3.5}}")
-    return ParameterSet.from_dict(to_dict(raw), name="set")
-
-
-def to_dict(node) -> dict[str, Any]:
-    """A DictConfig as a plain dict (resolved); {} for None."""
-    if node is None:
-        return {}
-    out = OmegaConf.to_container(node, resolve=True)
-    if not isinstance(out, dict):
-        raise UserError(f"expected a mapping, got {out!r}")
-    return {str(k): v for k, v in out.items()}
-
-
-def terrain_spec(cfg: DictConfig):
-    """The TerrainSpec of the `terrain` config group (None for flat ground)."""
-    from transfer.terrain import TerrainSpec
-
-    t = cfg.get("terrain")
-    if t is None or t.kind == "flat":
-        return None
-    return TerrainSpec(kind=t.kind, height_cm=float(t.height_cm), seed=int(t.seed))

@@ -8,7 +8,7 @@
    per board, `boards.png`.
 2. A short training run: PPO with DR (`train_dr`, `train_budget_s`) on the walk task:
    the method `dr`.
-3. The sysid loop (`sysid: true`, `sysid.demo`): the held-out robot recorded under the
+3. The sysid loop (`sysid: true`, `transfer.apps.sysid_demo`): the held-out robot recorded under the
    standing excitation (60 s with sensor noise), its Params identified by `s2r sysid`,
    and a policy trained as briefly under `dr=from_sysid` around the estimate: `sysid`.
 4. Rapid adaptation (`adapt_budget_s` > 0): `s2r train adapt=rma`, a privileged teacher
@@ -80,8 +80,8 @@ def main(cfg: DictConfig, out: Path) -> dict:
         methods["dr"] = policy_factory(out / "policy", target)
     identified = None
     if cfg.sysid and cfg.train_budget_s > 0:
-        from sysid.demo import summary as sysid_summary
-        from sysid.demo import sysid_demo
+        from transfer.apps.sysid_demo import summary as sysid_summary
+        from transfer.apps.sysid_demo import sysid_demo
 
         print(f"\nsystem identification: the {target.name} robot recorded under the standing excitation")
         identified = sysid_demo(out / "sysid", graph.name, target.name, nthread=cfg.nthread)
@@ -117,7 +117,7 @@ def _train(cfg: DictConfig, run_dir: Path, extra: list[str]) -> dict:
     """A short training run (the `train` config, the demo's overrides, then extra) into run_dir."""
     from hydra import compose
 
-    from policies.train_app import train_run
+    from policies.train_job import train_run
 
     run_dir.mkdir(parents=True, exist_ok=True)
     overrides = [f"robot={cfg.robot.name}", f"time_budget_s={cfg.train_budget_s}", f"seed={cfg.seed}",

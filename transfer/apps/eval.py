@@ -26,7 +26,8 @@ import numpy as np
 from omegaconf import DictConfig
 
 from robots.graph import load_robot
-from transfer.apps.common import hydra_app, to_dict
+from transfer.apps.common import hydra_app
+from transfer.config_nodes import to_dict
 from transfer.evaluate import evaluate
 from transfer.report import format_table, write_report
 from transfer.targets import Target

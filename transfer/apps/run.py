@@ -17,7 +17,8 @@ import numpy as np
 from omegaconf import DictConfig
 
 from robots.graph import load_robot
-from transfer.apps.common import hydra_app, parameter_set, terrain_spec
+from transfer.apps.common import hydra_app
+from transfer.config_nodes import parameter_set, terrain_spec
 from transfer.episodes import measured_mean, run_episode, summarize
 from transfer.plots import plot_trajectory
 from transfer.sim import Sim

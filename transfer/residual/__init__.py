@@ -22,7 +22,7 @@ The modules, in the order data flows:
 - `model`: `ResidualModel` (standardize, ensemble, gate, scale; save/load with
   `weights_only=True`); `fit`: training and gate calibration.
 - `hook`: `ResidualHook`, the Sim step hook of the augmented simulator
-  (`LocomotionEnv(residual=PATH)`, `s2r train residual=PATH`).
+  (`s2r train residual=PATH`: `LocomotionEnv(step_hooks=(residual_hook(PATH),))`).
 - `replay`, `diagnostics`, `plots`: one-step and open-loop errors for nominal,
   identified, residual and persistence, by contact mode, joint and body.
 - `pipeline`: what `s2r residual fit` / `s2r residual eval` run; `demo`: the numbers for

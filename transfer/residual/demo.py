@@ -34,7 +34,6 @@ import numpy as np
 from omegaconf import OmegaConf
 
 from robots.graph import BodyGraph, load_robot
-from transfer.rollouts import EpisodeMeta
 from transfer.targets import Target
 
 log = logging.getLogger(__name__)
@@ -51,9 +50,9 @@ def load_target(path: Path) -> Target:
 def record_logs(path: Path, graph: BodyGraph, target: Target, member: str, episodes: int, duration_s: float,
                 seed: int, nthread: int | None = 1) -> Path:
     """`s2r rollout controller=excite` of one target member (flat ground), in process, to path."""
-    from transfer.apps.rollout import columns, record, with_touch_sensors
     from transfer.excitation import ExcitationController
     from transfer.logs import LogWriter
+    from transfer.recorder import columns, episode_meta, record, with_touch_sensors
     from transfer.sim import Sim
     from transfer.targets import perturb_initial_state
 
@@ -67,10 +66,7 @@ def record_logs(path: Path, graph: BodyGraph, target: Target, member: str, episo
     with LogWriter(path, view_hz=0.0) as writer:
         ids = []
         for e in range(episodes):
-            meta = EpisodeMeta(robot=graph.name, controller=exc.label, seed=seed, target=f"{target.name}/{m.name}",
-                               joint_names=tuple(model.joint(j).name for j in range(model.njnt)),
-                               actuator_names=tuple(model.actuator(i).name for i in range(model.nu)),
-                               feet=tuple(graph.meta.feet), timestep_s=float(model.opt.timestep), control_dt_s=sim.dt)
+            meta = episode_meta(sim, variant, m.name, (), target.name, exc.label, seed, e)
             ids.append(writer.begin_episode(meta, {"member": m.name, "env": e, "base": "standing", "terrain": None},
                                             columns(model)))
         record(sim, exc, int(round(duration_s / sim.dt)), writer, ids, {"qpos_std": 0.0, "qvel_std": 0.0},

@@ -2,7 +2,7 @@
 
     hook = ResidualHook(ResidualModel.load("residual.pt"))      # or residual_hook(path)
     sim = Sim(graph, 512, step_hooks=[hook])                     # MuJoCo + Δ
-    env = LocomotionEnv(graph, task, 512, residual="residual.pt")  # the same, for training
+    env = LocomotionEnv(graph, task, 512, step_hooks=(residual_hook("residual.pt"),))  # for training
 
 Before every control step (after the step's controls are written, as `Sim.step` runs
 its step hooks) the hook computes the features of each environment's state and command,

@@ -1,6 +1,6 @@
 """The sysid loop of `make demo`: record the held-out robot, identify it, a DR around it.
 
-    from sysid.demo import sysid_demo       # inside a Hydra app, or hydra.initialize_config_dir("configs")
+    from transfer.apps.sysid_demo import sysid_demo       # inside a Hydra app, or hydra.initialize_config_dir("configs")
     result = sysid_demo(out_dir, robot="littledog", target="littledog_b")
     result["identified"]      # identified.yaml, for dr=from_sysid sysid_result=...
     print(summary(result))    # one line per Param for the demo's output

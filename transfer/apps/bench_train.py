@@ -24,10 +24,11 @@ import torch
 from mujoco.batch import Batch
 from omegaconf import DictConfig
 
-from policies.train_app import build_env
+from policies.train_job import build_env
 from policies.training import TrainBudget, WalkCheck, make_runner, quiet, train, train_cfg
 from robots.graph import load_robot
-from transfer.apps.common import hydra_app, to_dict
+from transfer.apps.common import hydra_app
+from transfer.config_nodes import to_dict
 
 log = logging.getLogger(__name__)
 

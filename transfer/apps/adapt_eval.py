@@ -187,8 +187,8 @@ def _student(run: Path):
 def _calibration(cfg: DictConfig, graph, run: Path, out: Path) -> dict:
     from hydra import compose
 
-    from transfer.adapt.privileged import PrivilegedParams
     from transfer.dr import build_dr
+    from transfer.privileged import PrivilegedParams
 
     actor, info, make = _student(run)
     layout = PrivilegedParams.from_json(info["privileged"])
@@ -243,7 +243,7 @@ def _merge(parts: list[dict], labels: list[str]) -> dict:
 
 
 def _latency(cfg: DictConfig, graph, run: Path) -> dict:
-    from transfer.adapt.privileged import PrivilegedParams
+    from transfer.privileged import PrivilegedParams
 
     actor, info, make = _student(run)
     layout = PrivilegedParams.from_json(info["privileged"])

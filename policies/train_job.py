@@ -1,23 +1,7 @@
-"""`s2r train`: PPO (rsl_rl's OnPolicyRunner, used as is) on the batched simulator.
+"""What `s2r train` runs, from its composed config: the env, the runner, the loop (`transfer/apps/train.py`).
 
-    s2r train robot=littledog task=walk dr=littledog                 # time_budget_s=900
-    s2r train run_dir=outputs/train/a resume=true                    # continue a run
-    s2r train dr=none terrain=flat max_iterations=300
-    s2r train dr=littledog residual=outputs/residual_fit/x/residual.pt     # MuJoCo + gated Δ
-    s2r train dr=littledog adapt=rma                                 # teacher + student (policies/adapt_train.py)
-
-Trains in chunks of `eval_every` iterations; after each chunk the policy is evaluated on
-the nominal robot on flat ground (`eval_episodes` episodes of `eval_duration_s` at the
-walking command) and a one-line progress report is printed: iteration, env steps/s,
-mean reward, nominal success and speed, ETA. Stops at `max_iterations` or after
-`time_budget_s`. rsl_rl's own per-iteration report goes to `rsl_rl.log`; TensorBoard
-logs and checkpoints (`model_<it>.pt`) to the run directory, with `policy.json`
-(what `load_actor` needs to rebuild the actor). `resume=true` loads the latest checkpoint
-of `run_dir` and continues with the same iteration count.
-
-results.json: `wall_time_s`, `env_steps`, `iterations`, `success_rate`, `speed_cm_s` (final
-nominal evaluation), `time_to_walk_s` (wall time when nominal success first reached
-`walk_success_rate`; null if never), and the progress history.
+    env = build_env(cfg, graph, seed)      # LocomotionEnv under cfg's task, DR, terrain, residual
+    results = train_run(cfg, out)          # PPO or SAC (cfg.policy), or RMA (cfg.adapt)
 """
 
 from __future__ import annotations
@@ -42,7 +26,7 @@ from policies.training import (
     train_cfg,
 )
 from robots.graph import load_robot
-from transfer.apps.common import hydra_app, terrain_spec, to_dict
+from transfer.config_nodes import terrain_spec, to_dict
 from transfer.dr import build_dr
 from transfer.env import LocomotionEnv
 
@@ -60,8 +44,17 @@ def build_env(cfg: DictConfig, graph, seed: int) -> LocomotionEnv:
     elif terrain is not None:
         boards = terrain
     return LocomotionEnv(graph, task, int(cfg.num_envs), dr=dr, terrain=boards, seed=seed,
-                         nthread=cfg.nthread, history_len=int(cfg.history_len), residual=cfg.get("residual"),
+                         nthread=cfg.nthread, history_len=int(cfg.history_len), step_hooks=_residual(cfg),
                          final_obs=off_policy(train_cfg(cfg)))
+
+
+def _residual(cfg: DictConfig) -> tuple:
+    """The gated torque of `residual=PATH` (MuJoCo + Δ) as a step hook; none without it."""
+    if cfg.get("residual") is None:
+        return ()
+    from transfer.residual.hook import residual_hook
+
+    return (residual_hook(cfg.residual),)
 
 
 def train_run(cfg: DictConfig, out: Path) -> dict:
@@ -88,5 +81,3 @@ def train_run(cfg: DictConfig, out: Path) -> dict:
     result = train(runner, env, graph, hydra.utils.instantiate(cfg.task), out, budget, walk, seed)
     return {"robot": graph.name, "dr": cfg.dr_name, **result}
 
-
-main = hydra_app("train")(train_run)

@@ -1,0 +1,159 @@
+"""The one recorder: a controller on a Sim, every control step of every environment into a log.
+
+    variant = with_touch_sensors(graph)                     # foot contact sensors for the log
+    sim = Sim(variant, episodes, ...)
+    ids = [writer.begin_episode(episode_meta(sim, variant, member, values, target, label(ctrl), seed, e),
+                                recording, columns(sim.model)) for e in range(episodes)]
+    rows = record(sim, ctrl, steps, writer, ids, noise, rng)
+
+`s2r rollout`, sysid's and the residual's in-process recordings all go through `record`.
+A row holds the state, the command and the torques and sensors of (state t, command t):
+`batch.forward()` after writing the controls, before the step, so one row belongs
+together (delays included). Sensor noise (`noise`: `qpos_std` rad or m, rotations as a
+rotation vector of that std per axis, `qvel_std`) is added to the logged copy only. An
+episode that diverges ends its log at that step.
+"""
+
+from __future__ import annotations
+
+import logging
+
+import mujoco
+import numpy as np
+
+from robots.graph import BodyGraph
+from transfer.excitation import EditedGraph
+from transfer.logs import FREE_SUFFIXES, LogWriter
+from transfer.rollouts import EpisodeMeta
+from transfer.sim import Sim
+from transfer.spatial import noisy_qpos
+
+log = logging.getLogger(__name__)
+
+TOUCH_SITE_SCALE = 1.2
+_FREE, _BALL = mujoco.mjtJoint.mjJNT_FREE.value, mujoco.mjtJoint.mjJNT_BALL.value
+
+
+def record(sim: Sim, controller, steps: int, writer: LogWriter, ids: list[int], noise: dict,
+           rng: np.random.Generator) -> int:
+    """Reset sim, run steps control steps, log every row to writer; returns rows logged.
+
+    Rows are gathered for all environments into blocks of the writer's block size, so
+    the writer gets one call per episode per block (what a kill can lose is unchanged).
+    """
+    sim.reset()
+    model = sim.model
+    force = sim.batch.bind("actuator_force")
+    sensors = sim.batch.bind("sensordata") if model.nsensordata else None
+    touch = np.array([model.sensor(f"{f}_touch").adr[0] for f in sim.graph.meta.feet], dtype=int)
+    quats = [slice(a, a + 4) for a, t in _joint_qpos(model) if t in (_FREE, _BALL)]
+    block = writer.rows_per_block(sim.dt)
+    buf: dict[str, np.ndarray] = {}
+    alive = np.ones(sim.num_envs, bool)
+    rows, filled = 0, 0
+
+    def flush(envs) -> None:
+        for e in envs:
+            writer.append(ids[e], {k: v[:filled, e] for k, v in buf.items()})
+
+    for k in range(steps):
+        ctrl = np.asarray(controller(sim.time, sim.qpos, sim.qvel), dtype=float)
+        # torques and sensors of (state t, command t), not of the last substep: one row belongs
+        # together (a forward pass leaves the trajectory bit-identical, delays included)
+        sim.ctrl[:] = ctrl
+        sim.batch.forward()
+        qpos = noisy_qpos(sim.qpos, quats, noise["qpos_std"], rng) if noise["qpos_std"] else sim.qpos
+        qvel = sim.qvel + rng.normal(0.0, noise["qvel_std"], sim.qvel.shape) if noise["qvel_std"] else sim.qvel
+        row = {"time": sim.time, "qpos": qpos, "qvel": qvel, "ctrl": ctrl, "actuator_force": force}
+        if sensors is not None:
+            row["sensordata"] = sensors
+            row["contacts"] = sensors[:, touch] > 0
+        for name, v in row.items():
+            if name not in buf:
+                buf[name] = np.zeros((block, *v.shape), v.dtype)
+            buf[name][filled] = v
+        filled += 1
+        rows += int(alive.sum())
+        sim.step(ctrl)
+        ended = np.flatnonzero(sim.diverged & alive)
+        for e in ended:
+            log.warning("episode %d diverged at t=%.3f s: its log ends there", ids[e], float(sim.time[e]))
+        flush(ended)
+        alive[ended] = False
+        if filled == block or k == steps - 1:
+            flush(np.flatnonzero(alive))
+            filled = 0
+    for i in ids:
+        writer.end_episode(i)
+    return rows
+
+
+def with_touch_sensors(graph: BodyGraph) -> BodyGraph:
+    """graph with a touch sensor `<foot>_touch` on a site 1.2x each foot geom."""
+
+    def add(spec: mujoco.MjSpec, g: BodyGraph) -> None:
+        for foot in g.meta.feet:
+            geom = spec.geom(foot)
+            site = geom.parent.add_site(name=f"{foot}_touch", type=mujoco.mjtGeom(geom.type),
+                                        size=geom.size * TOUCH_SITE_SCALE, pos=geom.pos, quat=geom.quat)
+            if not np.isnan(geom.fromto[0]):
+                site.fromto = geom.fromto
+            spec.add_sensor(name=f"{foot}_touch", type=mujoco.mjtSensor.mjSENS_TOUCH,
+                            objtype=mujoco.mjtObj.mjOBJ_SITE, objname=site.name)
+
+    return EditedGraph(graph, [add]) if graph.meta.feet else graph
+
+
+def columns(model: mujoco.MjModel) -> dict[str, list[str]]:
+    """Column names of every logged signal, from the model (see docs/log_schema.md)."""
+    qpos: list[str] = []
+    qvel: list[str] = []
+    for j in range(model.njnt):
+        name, kind = model.joint(j).name, model.jnt_type[j]
+        if kind == _FREE:
+            qpos += [name + s for s in FREE_SUFFIXES]
+            qvel += [name + s for s in (".vx", ".vy", ".vz", ".wx", ".wy", ".wz")]
+        elif kind == _BALL:
+            qpos += [name + s for s in FREE_SUFFIXES[3:]]
+            qvel += [name + s for s in (".wx", ".wy", ".wz")]
+        else:
+            qpos.append(name)
+            qvel.append(name)
+    acts = [model.actuator(i).name for i in range(model.nu)]
+    sensors = []
+    for i in range(model.nsensor):
+        s = model.sensor(i)
+        sensors += [s.name] if s.dim[0] == 1 else [f"{s.name}[{d}]" for d in range(s.dim[0])]
+    feet = [model.sensor(i).name.removesuffix("_touch") for i in range(model.nsensor)
+            if model.sensor(i).name.endswith("_touch")]
+    return {"time": ["time"], "qpos": qpos, "qvel": qvel, "ctrl": acts, "actuator_force": acts,
+            "sensordata": sensors, "contacts": feet}
+
+
+def episode_meta(sim: Sim, graph: BodyGraph, member: str, values, target: str, controller: str, seed: int,
+                 env: int) -> EpisodeMeta:
+    """The log's metadata of environment env: the Params it ran under (`values`' addresses, read back), its rates."""
+    model = sim.model
+    ids = np.array([env])
+    # the environment's own timestep: a member (or set=) may override option/timestep
+    timestep = float(sim.read("option/timestep", ids).ravel()[0])
+    return EpisodeMeta(
+        robot=graph.name, controller=controller, seed=seed,
+        params={address: sim.read(address, ids)[0].ravel().tolist() for address in values},
+        target=f"{target}/{member}",
+        joint_names=tuple(model.joint(j).name for j in range(model.njnt)),
+        actuator_names=tuple(model.actuator(i).name for i in range(model.nu)),
+        feet=tuple(graph.meta.feet), timestep_s=timestep, control_dt_s=timestep * sim.decimation, source="sim",
+    )
+
+
+def _joint_qpos(model: mujoco.MjModel) -> list[tuple[int, int]]:
+    """(qpos address of the rotation, joint type) per joint; free joints rotate at adr + 3."""
+    return [(int(model.jnt_qposadr[j]) + (3 if model.jnt_type[j] == _FREE else 0), int(model.jnt_type[j]))
+            for j in range(model.njnt)]
+
+
+def label(controller) -> str:
+    """A controller's name in logs: its `label`, else its class name without 'Controller'."""
+    label = getattr(controller, "label", None)
+    return label if isinstance(label, str) else type(controller).__name__.removesuffix("Controller").lower()
