@@ -100,6 +100,11 @@ class RobotMeta:
     def control_dt_s(self) -> float:
         return self.timestep_s * self.control_decimation
 
+    @property
+    def fall_height(self) -> float:
+        """Base height [m] above the ground that counts as a fall: fall_height_m, or half the nominal height."""
+        return self.fall_height_m if self.fall_height_m is not None else 0.5 * self.base_height_m
+
     def actuator_for(self, joint: str) -> ActuatorSpec | None:
         return next((a for a in self.actuators if a.matches(joint)), None)
 

@@ -31,31 +31,33 @@ import numpy as np
 
 from robots.errors import UserError, did_you_mean
 
-ATTRS: dict[str, tuple[str, ...]] = {
-    "body": ("mass", "com", "inertia"),
-    "joint": ("damping", "frictionloss", "armature", "range"),
-    "geom": ("friction", "torsional_friction", "rolling_friction", "solref", "solimp"),
-    "actuator": ("kp", "kd", "torque_limit", "delay", "gear"),
-    "terrain": ("friction", "stiffness", "damping"),
-    "option": ("gravity", "timestep"),
+@dataclass(frozen=True)
+class AttrKind:
+    """What the project knows of one attribute of a kind: its physical lower bound, whether sysid fits it."""
+
+    lower: float | None = None  # values below it (at it, if strict) are not physical; None: no bound
+    strict: bool = False
+    fittable: bool = False  # a scalar that `s2r sysid` can fit by trajectory matching
+
+
+_NONNEG = AttrKind(0.0)
+_FIT = AttrKind(0.0, fittable=True)
+KINDS: dict[str, dict[str, AttrKind]] = {
+    "body": {"mass": _FIT, "com": AttrKind(), "inertia": _NONNEG},
+    "joint": {"damping": _FIT, "frictionloss": _FIT, "armature": _FIT, "range": AttrKind()},
+    "geom": {"friction": _FIT, "torsional_friction": _FIT, "rolling_friction": _FIT, "solref": AttrKind(),
+             "solimp": AttrKind()},
+    "actuator": {"kp": _FIT, "kd": _FIT, "torque_limit": _FIT, "delay": _FIT, "gear": AttrKind(fittable=True)},
+    "terrain": {"friction": _FIT, "stiffness": _FIT, "damping": _FIT},
+    "option": {"gravity": AttrKind(), "timestep": AttrKind(0.0, strict=True)},
 }
+"""The one table of Param kinds: every attribute an address may name, its bounds and whether sysid
+fits it. Robots (`resolve`), DR (`transfer.dr.param_terms.NONNEGATIVE`), `set=` and targets
+(`check_physical`) and sysid (`sysid.params.FITTABLE`) all read it."""
+ATTRS: dict[str, tuple[str, ...]] = {kind: tuple(attrs) for kind, attrs in KINDS.items()}
 LOWER_BOUNDS: dict[tuple[str, str], tuple[float, bool]] = {
-    ("body", "mass"): (0.0, False),
-    ("body", "inertia"): (0.0, False),
-    ("joint", "damping"): (0.0, False),
-    ("joint", "frictionloss"): (0.0, False),
-    ("joint", "armature"): (0.0, False),
-    ("geom", "friction"): (0.0, False),
-    ("geom", "torsional_friction"): (0.0, False),
-    ("geom", "rolling_friction"): (0.0, False),
-    ("actuator", "kp"): (0.0, False),
-    ("actuator", "kd"): (0.0, False),
-    ("actuator", "torque_limit"): (0.0, False),
-    ("actuator", "delay"): (0.0, False),
-    ("terrain", "friction"): (0.0, False),
-    ("terrain", "stiffness"): (0.0, False),
-    ("terrain", "damping"): (0.0, False),
-    ("option", "timestep"): (0.0, True),
+    (kind, attr): (k.lower, k.strict) for kind, attrs in KINDS.items() for attr, k in attrs.items()
+    if k.lower is not None
 }
 """(kind, attr) -> (lower bound, strict): the physically valid values of a Param. Every
 value written from `set=`, a target, robot.yaml or a DR's support is checked against it."""

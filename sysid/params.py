@@ -29,16 +29,12 @@ import mujoco
 import numpy as np
 
 from robots.errors import UserError
-from robots.params import Param, resolve
+from robots.params import KINDS, Param, resolve
 
 FITTABLE: dict[str, tuple[str, ...]] = {
-    "body": ("mass",),
-    "joint": ("damping", "frictionloss", "armature"),
-    "geom": ("friction", "torsional_friction", "rolling_friction"),
-    "actuator": ("kp", "kd", "torque_limit", "gear", "delay"),
-    "terrain": ("friction", "stiffness", "damping"),
+    kind: fit for kind, attrs in KINDS.items() if (fit := tuple(a for a, k in attrs.items() if k.fittable))
 }
-"""Scalar attributes, by kind, that sysid can fit."""
+"""Scalar attributes, by kind, that sysid can fit (`robots.params.KINDS`)."""
 PRIOR_FACTOR = 4.0
 
 

@@ -47,6 +47,7 @@ from rsl_rl.env import VecEnv
 from tensordict import TensorDict
 
 from robots.graph import BodyGraph
+from transfer.episodes import fallen
 from transfer.privileged import PrivilegedParams
 from transfer.sim import Sim
 from transfer.tasks.walk import WalkLayout, WalkTask, proprio
@@ -154,7 +155,7 @@ class LocomotionEnv(VecEnv):
         ground = self._base_ground()
         p = proprio(self.layout, self.sim.qpos, self.sim.qvel, ground)
         touchdown_air = self._update_feet(ground)
-        fell = self._fell(p) | self.sim.diverged
+        fell = fallen(p.height, -p.gravity[:, 2], self.sim.diverged, self.graph.meta.fall_height)
         reward, terms = self.task.reward(p, self.layout, self.task.policy_command(self.command, p.yaw), self.action,
                                          self.last_action, self._force, touchdown_air, fell)
         time_out = self._ep_len >= self.max_episode_length
@@ -252,11 +253,6 @@ class LocomotionEnv(VecEnv):
         self.air_time[contact] = 0.0
         self.in_contact = contact
         return out
-
-    def _fell(self, p) -> np.ndarray:
-        meta = self.graph.meta
-        fall_h = meta.fall_height_m if meta.fall_height_m is not None else 0.5 * meta.base_height_m
-        return (p.height < fall_h) | (p.gravity[:, 2] > -0.5)
 
     def _episode_log(self, ids: np.ndarray, fell: np.ndarray) -> dict[str, float]:
         out = {}

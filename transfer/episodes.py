@@ -39,8 +39,23 @@ class EpisodeLog:
     diverged: np.ndarray  # (T, n): MuJoCo reset the simulation in that step (counts as a fall)
 
 
-def run_episode(sim: Sim, controller: Controller, duration_s: float) -> EpisodeLog:
-    """Reset sim and step it under controller for duration_s, sampling every control step."""
+UPRIGHT_MIN_Z = 0.5
+"""The base's up-axis must keep a world z-component above this (cos 60°), else it fell."""
+
+
+def fallen(height: np.ndarray, up_z: np.ndarray, diverged: np.ndarray, fall_height_m: float) -> np.ndarray:
+    """The one fall rule (module docstring): base below the fall height, tilted past 60°, or diverged."""
+    return (height < fall_height_m) | (up_z < UPRIGHT_MIN_Z) | diverged
+
+
+def run_episode(sim: Sim, controller: Controller, duration_s: float,
+                before_step: Callable[[int], None] | None = None,
+                after_step: Callable[[int], None] | None = None) -> EpisodeLog:
+    """Reset sim and step it under controller for duration_s, sampling every control step.
+
+    before_step(k) runs before control step k (a Param jump, say), after_step(k) after it
+    (reading what the controller saw, say).
+    """
     sim.reset()
     base = sim.graph.meta.base_body or sim.graph.bodies[0].name
     body = sim.model.body(base).id
@@ -53,16 +68,18 @@ def run_episode(sim: Sim, controller: Controller, duration_s: float) -> EpisodeL
     energy = np.zeros((nsteps, sim.num_envs))
     diverged = np.zeros((nsteps, sim.num_envs), bool)
     for k in range(nsteps):
+        if before_step is not None:
+            before_step(k)
         sim.step(controller(sim.time, sim.qpos, sim.qvel))
+        if after_step is not None:
+            after_step(k)
         t[k] = sim.time[0]
         diverged[k] = sim.diverged
         pos[k] = xpos[:, body]
         up[k] = xmat[:, body, 8]
         # mechanical work of the actuators over the control step [J]
         energy[k] = np.abs(force * vel).sum(axis=1) * sim.dt
-    meta = sim.graph.meta
-    fall_h = meta.fall_height_m if meta.fall_height_m is not None else 0.5 * meta.base_height_m
-    return EpisodeLog(t, pos, up, energy, fall_h, diverged)
+    return EpisodeLog(t, pos, up, energy, sim.graph.meta.fall_height, diverged)
 
 
 def measured_mean(values: np.ndarray) -> float:
@@ -81,11 +98,11 @@ def summarize(
     progress (`crossed`); a fall after that does not count.
     """
     height = ep.base_pos[..., 2] - (0.0 if ground_z is None else ground_z)
-    fallen = (height < ep.fall_height_m) | (ep.up_z < 0.5) | ep.diverged
+    fell_at = fallen(height, ep.up_z, ep.diverged, ep.fall_height_m)
     progress = ep.base_pos[..., 0] - ep.base_pos[:1, :, 0]
-    goal = np.zeros_like(fallen) if goal_distance_m is None else progress >= goal_distance_m
+    goal = np.zeros_like(fell_at) if goal_distance_m is None else progress >= goal_distance_m
     last = len(ep.time_s) - 1
-    t_fall = np.where(fallen.any(axis=0), fallen.argmax(axis=0), last + 1)
+    t_fall = np.where(fell_at.any(axis=0), fell_at.argmax(axis=0), last + 1)
     t_goal = np.where(goal.any(axis=0), goal.argmax(axis=0), last + 1)
     crossed = t_goal < t_fall
     fell = t_fall < t_goal

@@ -30,7 +30,7 @@ from dataclasses import dataclass
 import numpy as np
 import torch
 
-from transfer.episodes import EpisodeLog, summarize
+from transfer.episodes import run_episode, summarize
 from transfer.parameter_set import ParameterSet
 
 Z95 = 1.959964
@@ -51,32 +51,26 @@ def estimate_trace(sim, controller, student, duration_s: float, jumps: dict[int,
                    ground: bool = False) -> EstimateTrace:
     """Run controller on sim for duration_s, recording the student's estimates (module docstring)."""
     jumps = jumps or {}
-    sim.reset()
-    base = sim.model.body(sim.graph.meta.base_body or sim.graph.bodies[0].name).id
-    xpos, xmat = sim.batch.bind("xpos"), sim.batch.bind("xmat")
-    steps = int(round(duration_s / sim.dt))
-    t, mean, std, latent = np.zeros(steps), [], [], []
-    pos, up = np.zeros((steps, sim.num_envs, 3)), np.zeros((steps, sim.num_envs))
-    diverged = np.zeros((steps, sim.num_envs), bool)
-    for k in range(steps):
+    mean, std, latent = [], [], []
+
+    def jump(k: int) -> None:
         if k in jumps:
             sim.apply(jumps[k])
-        sim.step(controller(sim.time, sim.qpos, sim.qvel))
+
+    def read(k: int) -> None:
         with torch.inference_mode():
             z_hat, mu, log_std = student.adapt(controller.last_obs)
-        t[k] = sim.time[0]
         mean.append(mu.numpy())
         std.append(log_std.exp().numpy())
         latent.append(z_hat.numpy())
-        pos[k], up[k], diverged[k] = xpos[:, base], xmat[:, base, 8], sim.diverged
-    meta = sim.graph.meta
-    fall_h = meta.fall_height_m if meta.fall_height_m is not None else 0.5 * meta.base_height_m
-    ep = EpisodeLog(t, pos, up, np.zeros_like(up), fall_h, diverged)
+
+    ep = run_episode(sim, controller, duration_s, before_step=jump, after_step=read)
+    steps, pos = len(ep.time_s), ep.base_pos
     gz = sim.ground_height(pos[..., 0], pos[..., 1]) if ground else None
     m = summarize(ep, gz)
     fall_step = np.where(m["fell"], np.round(np.nan_to_num(m["time_to_fall_s"]) / sim.dt), steps + 1).astype(int)
     alive = np.arange(steps)[:, None] < fall_step[None, :]
-    return EstimateTrace(t, np.stack(mean), np.stack(std), np.stack(latent), alive)
+    return EstimateTrace(ep.time_s, np.stack(mean), np.stack(std), np.stack(latent), alive)
 
 
 def intervals(mean: np.ndarray, std: np.ndarray, support: float | None = 1.0,

@@ -4,7 +4,8 @@
     layout = WalkLayout.from_model(graph, model)        # index maps, once
     obs = task.observe(proprio(layout, qpos, qvel), last_action, command)
 
-Every reward, observation and termination of the task is defined here, in one place.
+Every reward and observation of the task is defined here, in one place; its termination
+is the one fall rule of every episode (`transfer.episodes.fallen`).
 
 Action: joint set-point offsets, ctrl = prior + action_scale · clip(a, ±clip), where the
 prior is the trot generator's set-points (`gait_prior: trot`, `transfer.tasks.gait_prior`)
@@ -33,7 +34,8 @@ Reward per control step (weights in `WalkRewards`):
   + base_height · (h − h_nominal)²  + torques · |τ|²  + action_rate · |a − a_prev|²
   + feet_air_time · Σ_feet (t_air − air_time_target_s) at each touchdown (steps, not shuffles)
   + termination on a fall
-Termination: base below fall height (robot.yaml) or tilted past 60°; time-outs at
+Termination: base below fall height (robot.yaml), tilted past 60°, or a simulation
+MuJoCo had to reset (`transfer.episodes.fallen`); time-outs at
 `episode_s` are reported separately, as rsl_rl expects.
 """
 
