@@ -68,10 +68,8 @@ def describe(term: Any, model: mujoco.MjModel, base_body: str) -> dict[str, Any]
     entry: dict[str, Any] = {"type": type(term).__name__, **fields}
     if hasattr(term, "marginals"):
         entry["params"] = {a: describe_param(m, model) for a, m in term.marginals(model).items()}
-    if entry["type"] == "Push" and not term.body:
-        entry["body"] = base_body
-    if entry["type"] == "TerrainTerm":
-        entry["example_boards"] = [dataclasses.asdict(b) for b in term.sample_boards(4, np.random.default_rng(0))]
+    if hasattr(term, "describe"):  # what a term adds about itself (Push: its body; boards: examples)
+        entry.update(term.describe(model, base_body))
     return entry
 
 

@@ -17,8 +17,10 @@ get height 0. Keep train and test seeds apart: the "A"/"B" board split of
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -56,6 +58,15 @@ class TerrainTerm:
             raise UserError(f"TerrainTerm: seeds={list(self.seeds)} must be [lo, hi] integers with lo <= hi")
         if self.height_step_cm < 0:
             raise UserError(f"TerrainTerm: height_step_cm={self.height_step_cm:g} must be >= 0")
+
+    def widened(self, factor: float) -> TerrainTerm:
+        """The curriculum's widening: the height range grows from its low end, factor times as wide."""
+        lo, hi = self.heights_cm
+        return dataclasses.replace(self, heights_cm=(lo, lo + factor * (hi - lo)))
+
+    def describe(self, model, base_body: str) -> dict[str, Any]:
+        """What `s2r dr show` adds to the term's fields: four example boards."""
+        return {"example_boards": [dataclasses.asdict(b) for b in self.sample_boards(4, np.random.default_rng(0))]}
 
     def sample_boards(self, num_envs: int, rng: np.random.Generator) -> list[TerrainSpec]:
         """One TerrainSpec per environment."""

@@ -37,8 +37,6 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from robots.errors import UserError, did_you_mean
-from transfer.dr.boards import TerrainTerm
-from transfer.dr.disturbances import GravityTilt
 
 if TYPE_CHECKING:
     from transfer.dr.build import DR
@@ -116,16 +114,18 @@ class CurriculumState:
 
 
 def widen(term: Any, factor: float) -> Any:
-    """A new term whose range is `factor` times as wide around its centre (see module doc)."""
+    """A new term whose range is `factor` times as wide around its centre (see module doc).
+
+    A term with its own notion of width says how it widens (`term.widened(factor)`:
+    boards, gravity tilt); a term with `low`/`high`/`distribution` widens around its
+    centre (log-centre for log-uniform); any other term stays as it is.
+    """
     if factor < 0:
         raise UserError(f"widen: factor={factor:g} must be >= 0")
     if factor == 1:
         return term
-    if isinstance(term, TerrainTerm):
-        lo, hi = term.heights_cm
-        return dataclasses.replace(term, heights_cm=(lo, lo + factor * (hi - lo)))
-    if isinstance(term, GravityTilt):
-        return dataclasses.replace(term, max_deg=min(90.0, term.max_deg * factor))
+    if hasattr(term, "widened"):
+        return term.widened(factor)
     if not all(hasattr(term, f) for f in ("low", "high", "distribution")):
         return term
     low, high = np.asarray(term.low, float), np.asarray(term.high, float)

@@ -21,6 +21,7 @@ slope of that angle.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
@@ -108,6 +109,10 @@ class Push:
             raise UserError(
                 f"Push: interval_s={list(self.interval_s)} must be [lo, hi] with 0 < lo <= hi [s]"
             )
+
+    def describe(self, model, base_body: str) -> dict[str, Any]:
+        """What `s2r dr show` adds to the term's fields: the body pushed."""
+        return {"body": self.body or base_body}
         if self.impulse_n_s < 0:
             raise UserError(f"Push: impulse_n_s={self.impulse_n_s:g} must be >= 0 (the direction is random)")
 
@@ -172,6 +177,10 @@ class GravityTilt:
     def __post_init__(self) -> None:
         if not 0 <= self.max_deg <= 90:
             raise UserError(f"GravityTilt: max_deg={self.max_deg:g} must be in [0, 90] degrees")
+
+    def widened(self, factor: float) -> GravityTilt:
+        """The curriculum's widening: factor times the largest tilt, at most 90°."""
+        return dataclasses.replace(self, max_deg=min(90.0, self.max_deg * factor))
 
     def __call__(self, sim: Sim, ids: np.ndarray, rng: np.random.Generator) -> None:
         sim.write("option/gravity", self.sample(sim.nominal("option/gravity")[0], rng, len(ids))[:, None], ids)
