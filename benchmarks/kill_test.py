@@ -105,9 +105,17 @@ def rollout_case(work: Path, rng: np.random.Generator) -> tuple[bool, str]:
     if not contents.episodes:
         return True, f"no episode data yet ({log.stat().st_size} bytes)"
     durations = np.array([e.duration_s + e.meta.control_dt_s for e in contents.episodes])
-    lost = float(durations.max() - durations.min())
-    return lost <= 1.0 + 1e-9, (f"{len(durations)} episodes recovered, {durations.min():.2f}-{durations.max():.2f} s; "
-                                f"lost {lost:.2f} s at most (limit: one 1 s flush)")
+    ended = np.array([i.rows_written is not None for i in contents.info])
+    # members are recorded one after another, their episodes in lockstep: the ended ones must be
+    # whole, and the open ones (of the member in progress) lose at most the unflushed block
+    whole = bool(np.all(durations[ended] >= 30.0 - 1e-6)) if ended.any() else True
+    open_ = durations[~ended]
+    lost = float(open_.max() - open_.min()) if open_.size else 0.0
+    blocks = bool(np.allclose(open_, np.round(open_))) if open_.size else True  # whole 1 s blocks only
+    return whole and blocks and lost <= 1.0 + 1e-9, (
+        f"{int(ended.sum())} ended episodes {'whole' if whole else 'CUT'}, {open_.size} open ones at "
+        f"{open_.min() if open_.size else 0:.2f}-{open_.max() if open_.size else 0:.2f} s in whole 1 s blocks: "
+        f"{'yes' if blocks else 'no'} (lost: the unflushed block, < 1 s)")
 
 
 def sweep_case(work: Path, rng: np.random.Generator) -> tuple[bool, str]:
