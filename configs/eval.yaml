@@ -8,7 +8,8 @@ defaults:
 episodes: 20
 baseline: true      # evaluate the robot's baseline controller
 method: null        # its name in the tables; default: the controller's name (trot, hop)
-run: null           # a training run directory: its policy is evaluated too (method dr or none)
+methods: null       # more methods: {name: controller config, ...} (e.g. {toy: {_target_: mymodule.Toy}})
+run: null           # a training run directory: its policy is evaluated too, named by the method it recorded
 runs: null          # or several: {name: run_dir, ...}
 seed: 0
 nthread: null

@@ -91,7 +91,8 @@ def train_adaptive(cfg: DictConfig, out: Path) -> dict:
     teacher_dir.mkdir(parents=True, exist_ok=True)
     runner = make_runner(env, tcfg, teacher_dir, graph.name, cfg.dr_name, task_cfg)
     runner.alg.actor.nominal_context.copy_(torch.as_tensor(nominal_u, dtype=torch.float32))
-    _annotate(teacher_dir, {"privileged": priv.to_json(), "privileged_labels": priv.labels, "role": "teacher"})
+    _annotate(teacher_dir, {"privileged": priv.to_json(), "privileged_labels": priv.labels, "role": "teacher",
+                            "method": "oracle"})
     print(f"phase 1: teacher with the privileged group ({priv.width} values: {', '.join(priv.labels)})")
     budget = TrainBudget(int(cfg.max_iterations), float(cfg.time_budget_s), int(cfg.eval_every))
     teacher_result = train(runner, env, graph, task, teacher_dir, budget, walk, seed)
@@ -121,7 +122,7 @@ def train_adaptive(cfg: DictConfig, out: Path) -> dict:
         load_checkpoint(srunner, teacher_ckpt)
     obs = env.get_observations()
     (out / "policy.json").write_text(json.dumps({
-        "robot": graph.name, "dr": cfg.dr_name, "actor": student_cfg, "obs_groups": {"actor": ["policy", "history"]},
+        "robot": graph.name, "dr": cfg.dr_name, "method": "adaptive", "actor": student_cfg, "obs_groups": {"actor": ["policy", "history"]},
         "obs_dims": {k: int(v.shape[1]) for k, v in obs.items()}, "num_actions": env.num_actions, "task": task_cfg,
         "state_key": "student_state_dict", "history_len": history_len, "privileged": priv.to_json(),
         "privileged_labels": priv.labels, "adapt": {"method": adapt["method"], "teacher": "teacher"},

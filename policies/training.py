@@ -38,6 +38,7 @@ from omegaconf import DictConfig, OmegaConf
 
 from policies.checkpoints import TrainState, completed_iterations, load_checkpoint, make_saves_atomic
 from policies.controller import PolicyController
+from policies.deploy import recorded_method
 from policies.nominal import evaluate_nominal
 from robots.errors import UserError
 from transfer.files import write_json
@@ -102,7 +103,8 @@ def make_runner(env, tcfg: dict, out: Path, robot: str, dr: str, task_cfg: dict)
         runner = getattr(rsl_rl.runners, name)(env, tcfg, log_dir=str(out), device="cpu")
     obs = env.get_observations()
     (out / "policy.json").write_text(json.dumps({
-        "robot": robot, "dr": dr, "algorithm": tcfg["algorithm"]["class_name"], "actor": tcfg["actor"],
+        "robot": robot, "dr": dr, "method": recorded_method({"dr": dr}),
+        "algorithm": tcfg["algorithm"]["class_name"], "actor": tcfg["actor"],
         "obs_groups": tcfg["obs_groups"],
         "obs_dims": {k: int(v.shape[1]) for k, v in obs.items()}, "num_actions": env.num_actions,
         "task": task_cfg,

@@ -55,9 +55,9 @@ def test_train_adapt_runs_both_phases_and_saves_a_deployable_student(run):
 
 
 def test_adaptive_and_oracle_evaluate_on_the_same_episodes(run):
+    from policies.deploy import from_run
     from transfer.adapt.oracle import Oracle
     from transfer.apps.adapt_eval import pooled_comparison
-    from transfer.apps.eval import policy_factory
 
     graph = load_robot("littledog")
     target = Target.from_config(TARGET)
@@ -65,7 +65,7 @@ def test_adaptive_and_oracle_evaluate_on_the_same_episodes(run):
     oracle = Oracle.load(run / "teacher")
     u = oracle.layout.of_parameter_set(graph.compile(), member.pset)
     assert u[oracle.layout.labels.index("trunk_mass")] > 1.0  # the oracle is told the heavy trunk
-    rows = evaluate(graph, target, policy_factory(run, target), "adaptive", 2, 0, 1)
+    rows = evaluate(graph, target, from_run(run, target).make_controller, "adaptive", 2, 0, 1)
     rows += evaluate(graph, target, oracle.factory(member.pset, (0.1, 0.0)), "oracle", 2, 0, 1)
     pooled, tests = pooled_comparison(rows, np.random.default_rng(0))
     assert {p["method"] for p in pooled} == {"adaptive", "oracle"}

@@ -60,7 +60,7 @@ METHODS = ("adaptive", "dr", "oracle", "none")
 def main(cfg: DictConfig, out: Path) -> dict:
     from hydra import compose
 
-    from transfer.apps.eval import policy_factory
+    from policies.deploy import from_run
 
     torch.set_num_threads(int(cfg.torch_threads))
     if not cfg.run:
@@ -75,7 +75,7 @@ def main(cfg: DictConfig, out: Path) -> dict:
         target = Target.from_config(compose(config_name="eval", overrides=[f"robot={graph.name}", f"target={name}"]).target)
         command = (target.command_speed_cm_s / 100.0, 0.0)
         runs = {"adaptive": run, "dr": cfg.dr_run, "none": cfg.none_run}
-        policies = {m: policy_factory(Path(r), target) for m, r in runs.items() if r}
+        policies = {m: from_run(Path(r), target).make_controller for m, r in runs.items() if r}
         target_rows = []
         for k, member in enumerate(target.members):
             one = dataclasses.replace(target, members=(member,))

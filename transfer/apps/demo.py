@@ -32,11 +32,12 @@ import hydra
 import numpy as np
 from omegaconf import DictConfig, OmegaConf
 
+from policies.deploy import from_run
 from robots.graph import load_robot
 from transfer.apps.common import hydra_app
-from transfer.apps.eval import policy_factory
 from transfer.episodes import measured_mean, run_episode, summarize
 from transfer.evaluate import evaluate
+from transfer.methods import Method
 from transfer.plots import plot_boards
 from transfer.report import format_table, write_report
 from transfer.sim import Sim
@@ -73,11 +74,11 @@ def main(cfg: DictConfig, out: Path) -> dict:
     tour = {"rows": rows, "falls": falls, "speed_cm_s": speed, "diverged_episodes": int(m["diverged"].sum())}
 
     target = Target.from_config(cfg.target)
-    methods = {"trot": lambda g, m: hydra.utils.instantiate(cfg.controller, graph=g, model=m)}
+    methods = [Method.from_controller_config(cfg.controller, "trot")]
     trained: dict = {}
     if cfg.train_budget_s > 0:
         trained["dr"] = _train(cfg, out / "policy", [f"dr={cfg.train_dr}"])
-        methods["dr"] = policy_factory(out / "policy", target)
+        methods.append(from_run(out / "policy", target, "dr"))
     identified = None
     if cfg.sysid and cfg.train_budget_s > 0:
         from transfer.apps.sysid_demo import summary as sysid_summary
@@ -87,18 +88,19 @@ def main(cfg: DictConfig, out: Path) -> dict:
         identified = sysid_demo(out / "sysid", graph.name, target.name, nthread=cfg.nthread)
         print(sysid_summary(identified))
         trained["sysid"] = _train(cfg, out / "policy_sysid", ["dr=from_sysid", f"sysid_result={identified['identified']}"])
-        methods["sysid"] = policy_factory(out / "policy_sysid", target)
+        methods.append(from_run(out / "policy_sysid", target, "sysid"))
     if cfg.adapt_budget_s > 0:
         trained["adaptive"] = _train(cfg, out / "policy_adaptive", [
             f"dr={cfg.train_dr}", "adapt=rma", f"time_budget_s={cfg.adapt_budget_s}",
             f"adapt.student.time_budget_s={cfg.adapt_student_budget_s}"])
-        methods["adaptive"] = policy_factory(out / "policy_adaptive", target)
+        methods.append(from_run(out / "policy_adaptive", target, "adaptive"))
 
     print(f"\nheld-out target {target.name}: {len(target.members)} members x {cfg.episodes} episodes, "
-          f"methods {', '.join(methods)}")
+          f"methods {', '.join(m.name for m in methods)}")
     episodes = []
-    for name, factory in methods.items():
-        episodes += evaluate(graph, target, factory, name, int(cfg.episodes), int(cfg.seed), cfg.nthread)
+    for method in methods:
+        episodes += evaluate(graph, target, method.make_controller, method.name, int(cfg.episodes), int(cfg.seed),
+                             cfg.nthread)
     report = write_report(episodes, out / "heldout", f"{graph.name} on {target.name}", np.random.default_rng(0))
     print(format_table(report["rows"]))
     print(f"report in {out / 'heldout' / 'report.md'}")
@@ -109,7 +111,7 @@ def main(cfg: DictConfig, out: Path) -> dict:
         print("\nresidual dynamics: target logs (DC-motor torque-speed line + joint friction), fit, held-out error")
         residual = residual_demo(out / "residual", nthread=cfg.nthread)
         print(summary(residual))
-    return {"robot": graph.name, "methods": list(methods), "tour": tour, "training": trained,
+    return {"robot": graph.name, "methods": [m.name for m in methods], "tour": tour, "training": trained,
             "sysid": identified, "residual": residual, **report}
 
 
