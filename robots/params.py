@@ -31,6 +31,7 @@ import numpy as np
 
 from robots.errors import UserError, did_you_mean
 
+
 @dataclass(frozen=True)
 class AttrKind:
     """What the project knows of one attribute of a kind: its physical lower bound, whether sysid fits it."""
