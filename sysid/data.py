@@ -3,16 +3,14 @@
     model, spec = model_for(graph, episodes)     # the world model, or the hung rig
     eps = [checked(ep, graph, model, i) for i, ep in enumerate(episodes)]
     windows = cut(eps, rows=50, skip=history_rows(model, substeps=5))
-    state = initial_state(model, data, eps[w.episode], w.start)   # mjSTATE_FULLPHYSICS
+    state = initial_state(model, data, eps[w.episode], w.start)   # transfer.replay.logged_state
     ctrl = physics_ctrl(eps[w.episode], w, substeps=5)            # (rows * 5 + 1, nu)
 
 An open-loop replay of a long log drifts under any mismatch, so a fit replays short
-windows, each started from a logged state. MuJoCo's actuator delay reads the control
-history, which is part of the state: a window's initial state holds the logged qpos,
-qvel and time of its first row and a history buffer rebuilt from the logged commands
-(zero-order hold, one sample per physics step, newest at time - timestep, as mj_step
-leaves it). Replaying the exact model from such a state reproduces a noiseless log
-to rounding (1e-15). Windows start late enough for the buffer to be covered by the log.
+windows, each started from a logged state with its actuator delay history rebuilt
+(`transfer.replay`, the one replay of a logged state). Replaying the exact model from
+such a state reproduces a noiseless log to rounding (1e-15). Windows start late enough
+for the buffer to be covered by the log.
 
 Which model: a log whose joints include the robot's free joint is of the robot on the
 ground (`graph.world_spec()`); one without it is of the robot hung from its base, as
@@ -36,6 +34,7 @@ import numpy as np
 from robots.errors import UserError, did_you_mean
 from robots.graph import BodyGraph
 from transfer.excitation import fixed_base
+from transfer.replay import logged_state
 from transfer.rollouts import REQUIRED_SIGNALS, Episode
 
 FULLPHYSICS = mujoco.mjtState.mjSTATE_FULLPHYSICS.value
@@ -183,54 +182,6 @@ def cut(episodes: Sequence[Episode], rows: int, skip: int, max_windows: int | No
     return tuple(out)
 
 
-def initial_state(model: mujoco.MjModel, data: mujoco.MjData, ep: Episode, start: int) -> np.ndarray:
-    """mjSTATE_FULLPHYSICS at row start: logged qpos, qvel, time, and the rebuilt history."""
-    t, ctrl = ep.signals["time"], ep.signals["ctrl"]
-    mujoco.mj_resetData(model, data)
-    data.time = t[start]
-    data.qpos[:] = ep.signals["qpos"][start]
-    data.qvel[:] = ep.signals["qvel"][start]
-    n = int(model.actuator_history[:, 0].max()) if model.nu else 0
-    if n:
-        times, rows = _history_samples(t, start, n, model.opt.timestep)
-        for a in range(model.nu):
-            k = model.actuator_history[a, 0]
-            if k:
-                mujoco.mj_initCtrlHistory(model, data, a, times[-k:], np.ascontiguousarray(ctrl[rows[-k:], a][:, None]))
-    state = np.empty(mujoco.mj_stateSize(model, FULLPHYSICS))
-    mujoco.mj_getState(model, data, state, FULLPHYSICS)
-    return state
-
-
-def _history_samples(t: np.ndarray, start: int, n: int, dt: float) -> tuple[np.ndarray, np.ndarray]:
-    """Times and rows of the n physics steps before row start, as a simulator stamps them.
-
-    Each row's steps are stamped by adding dt to its logged time one step at a time, as
-    mj_step advances time, so a log recorded in simulation gets back the very floats its
-    history held: a delay that is a whole number of steps (0.02 s at 2 ms) then compares
-    against them exactly as it did when the log was recorded.
-    """
-    times: list[float] = []
-    rows: list[int] = []
-    row = start
-    while len(times) < n:
-        row -= 1
-        if row < 0:  # before the log: hold its first command
-            first = times[0] if times else float(t[0])
-            times.insert(0, first - dt)
-            rows.insert(0, 0)
-            continue
-        stamps = [float(t[row])]
-        while True:
-            nxt = stamps[-1] + dt
-            if nxt >= t[row + 1] - 1e-6 * dt:
-                break
-            stamps.append(nxt)
-        times[:0] = stamps
-        rows[:0] = [row] * len(stamps)
-    return np.array(times[-n:]), np.array(rows[-n:])
-
-
 def physics_ctrl(ep: Episode, window: Window, substeps: int) -> np.ndarray:
     """(rows * substeps + 1, nu) commands per physics step, zero-order hold; the last is unused."""
     ctrl = ep.signals["ctrl"][window.start : window.start + window.rows]
@@ -241,3 +192,9 @@ def measured(ep: Episode, window: Window) -> tuple[np.ndarray, np.ndarray, np.nd
     """(times (rows,), qpos (rows, nq), qvel (rows, nv)) logged after the window's first row."""
     sl = slice(window.start + 1, window.start + 1 + window.rows)
     return ep.signals["time"][sl], ep.signals["qpos"][sl], ep.signals["qvel"][sl]
+
+
+def initial_state(model: mujoco.MjModel, data: mujoco.MjData, ep: Episode, start: int) -> np.ndarray:
+    """mjSTATE_FULLPHYSICS at row start of ep (`transfer.replay.logged_state`)."""
+    sig = ep.signals
+    return logged_state(model, data, sig["time"], sig["ctrl"], sig["qpos"], sig["qvel"], start)

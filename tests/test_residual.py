@@ -200,3 +200,34 @@ def test_a_fit_with_no_signal_is_flagged_and_switched_off(data):
     assert np.all(out["tau"] == 0)
     real = fitted("mlp", data, steps=100)
     assert real.predict(data["layout"], train.qpos, train.qvel, train.ctrl, train.prev_ctrl)["tau"].any()
+
+
+def test_a_delayed_robot_replays_from_its_logged_state_with_its_delay_history(littledog):
+    """The one replay (transfer.replay) rebuilds the delay history: a no-gap log replays exactly."""
+    from transfer.parameter_set import ParameterSet
+    from transfer.replay import covered, set_logged_state
+
+    delay = {"actuator/.*/delay": 0.012}
+    sim = Sim(littledog, 2, nthread=1, seed=3)
+    sim.apply(ParameterSet.from_dict(delay))
+    exc = ExcitationController(littledog, sim.model, amplitude_rad=0.08, seed=3)
+    rows: dict[str, list] = {k: [] for k in ("time", "qpos", "qvel", "ctrl")}
+    for _ in range(60):
+        ctrl = exc(sim.time, sim.qpos, sim.qvel)
+        for k, v in (("time", sim.time), ("qpos", sim.qpos), ("qvel", sim.qvel), ("ctrl", ctrl)):
+            rows[k].append(np.array(v))
+        sim.step(ctrl)
+    meta = EpisodeMeta(robot="littledog", feet=tuple(littledog.meta.feet), control_dt_s=sim.dt)
+    tr = Transitions.from_episodes([Episode(meta, {k: np.stack(v)[:, e] for k, v in rows.items()}) for e in range(2)])
+    setup = ReplaySetup(littledog).with_values(delay)
+    _, qvel = one_step(setup, tr)
+    ok = covered(setup.sim(1), tr.hist_len)
+    assert ok.sum() == len(tr) - 2 * 3  # 12 ms at 10 ms control steps: the first 3 rows of each log
+    assert np.abs(qvel - tr.next_qvel)[ok].max() < 1e-9
+    blind = setup.sim(len(tr))  # the reset history: what a replay without it would start from
+    set_logged_state(blind, tr.qpos, tr.qvel, tr.time)
+    blind.step(tr.ctrl)
+    assert np.abs(blind.qvel - tr.next_qvel)[ok].max() > 1e-3
+    layout = JointLayout.from_model(littledog, setup.sim(1).model)
+    tau, _ = label_transitions(setup, layout, tr, refine=1, newton=2)
+    assert np.isnan(tau[~ok]).all() and np.abs(tau[ok]).max() < 1e-6  # no gap: labels are zero

@@ -6,7 +6,8 @@
     sim = setup.sim(len(tr), step_hooks=[hook])                 # nominal (or identified) Sim
 
 A transition is row t and row t+1 of one episode (transfer.rollouts: ctrl[t] acts from
-time[t] to time[t+1]), with the previous command (ctrl[t−1]; ctrl[0] at t = 0) and the
+time[t] to time[t+1]), with its time and the commands before it (the actuators' delay
+history, `transfer.replay`), the previous command (ctrl[t−1]; ctrl[0] at t = 0) and the
 foot contacts at t and t+1 when the log has them. `touchdown` / `liftoff` (M, feet) mark
 transitions within `window` control steps of a foot's contact switching on / off, for
 the diagnostics by contact mode.
@@ -33,6 +34,7 @@ from robots.errors import UserError
 from robots.graph import BodyGraph
 from transfer.logs import read_log
 from transfer.parameter_set import ParameterSet
+from transfer.replay import rows_before
 from transfer.rollouts import Episode
 from transfer.sim import Sim, StepHook
 from transfer.terrain import TerrainSpec
@@ -52,6 +54,10 @@ class Transitions:
     next_qvel: np.ndarray
     episode: np.ndarray  # (M,) index of the episode in the list given
     step: np.ndarray  # (M,) row t within it
+    time: np.ndarray  # (M,) its logged time [s]
+    hist_time: np.ndarray  # (M, H + 1) times of the H rows before it and its own (transfer.replay)
+    hist_ctrl: np.ndarray  # (M, H + 1, nu) their commands: the actuators' delay history
+    hist_len: np.ndarray  # (M,) how many of those H rows the log has
     contacts: np.ndarray | None = None  # (M, feet) bool at t
     next_contacts: np.ndarray | None = None
     touchdown: np.ndarray | None = None  # (M, feet) a touchdown within the window
@@ -80,6 +86,12 @@ class Transitions:
             add("next_qvel", s["qvel"][1:])
             add("episode", np.full(t, i))
             add("step", np.arange(t))
+            times = np.asarray(ep.signals["time"], dtype=float)
+            add("time", times[:-1])
+            h_time, h_ctrl, h_len = rows_before(times, s["ctrl"], np.arange(t))
+            add("hist_time", h_time)
+            add("hist_ctrl", h_ctrl)
+            add("hist_len", h_len)
             if has_contacts:
                 c = np.asarray(ep.signals["contacts"], dtype=bool)
                 add("contacts", c[:-1])

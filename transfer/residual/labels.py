@@ -20,7 +20,10 @@ Positions are left out: at a control step of 10 ms the velocity carries the forc
 position residuals would trade velocity accuracy for little (they are reported).
 
 Cost: (J + 1)·newton + refine control steps per transition; 8000 LittleDog transitions
-with newton=2 take about 30 s on one core. Transitions whose replay diverges get NaN labels.
+with newton=2 take about 30 s on one core. Transitions whose replay diverges get NaN
+labels, and so do the first rows of a delayed robot's log, whose delay history the log
+does not hold (`transfer.replay.covered`). Every transition starts from its logged state
+with the delay history rebuilt (`transfer.replay.set_logged_state`).
 """
 
 from __future__ import annotations
@@ -29,6 +32,7 @@ import logging
 
 import numpy as np
 
+from transfer.replay import covered, set_logged_state
 from transfer.residual.data import ReplaySetup, Transitions
 from transfer.residual.features import JointLayout
 from transfer.sim import Sim
@@ -36,13 +40,11 @@ from transfer.sim import Sim
 log = logging.getLogger(__name__)
 
 
-def set_state(sim: Sim, qpos: np.ndarray, qvel: np.ndarray, time: np.ndarray | None = None) -> None:
-    """Every environment reset (warm start, history cleared), then placed at (qpos, qvel)."""
-    sim.reset()
-    sim.qpos[:] = qpos
-    sim.qvel[:] = qvel
-    if time is not None:
-        sim.time[:] = time
+def set_transitions(sim: Sim, tr: Transitions, rows: np.ndarray, copies: int = 1) -> None:
+    """Every environment of sim at the logged start of a transition (each repeated `copies` times)."""
+    rep = (lambda a: np.repeat(a[rows], copies, 0)) if copies > 1 else (lambda a: a[rows])  # noqa: E731
+    set_logged_state(sim, rep(tr.qpos), rep(tr.qvel), rep(tr.time), rep(tr.hist_time), rep(tr.hist_ctrl),
+                     rep(tr.hist_len))
 
 
 def label_transitions(setup: ReplaySetup, layout: JointLayout, tr: Transitions, eps_nm: float = 0.02,
@@ -60,11 +62,11 @@ def label_transitions(setup: ReplaySetup, layout: JointLayout, tr: Transitions, 
     for start in range(0, m, chunk):
         rows = np.arange(start, min(start + chunk, m))
         pad = np.resize(rows, chunk)  # the last chunk repeats rows to fill the batch
-        q, v, u, v1 = tr.qpos[pad], tr.qvel[pad], tr.ctrl[pad], tr.next_qvel[pad]
+        u, v1 = tr.ctrl[pad], tr.next_qvel[pad]
         t = np.zeros((chunk, n_j))
         bad = np.zeros(chunk, bool)
         for _ in range(max(1, newton)):
-            set_state(wide, np.repeat(q, n_j + 1, 0), np.repeat(v, n_j + 1, 0))
+            set_transitions(wide, tr, pad, n_j + 1)
             wide.qfrc_applied[:, layout.dof] = (t[:, None, :] + push[None]).reshape(-1, n_j)
             wide.step(np.repeat(u, n_j + 1, 0))
             out = wide.qvel.reshape(chunk, n_j + 1, -1)
@@ -76,7 +78,7 @@ def label_transitions(setup: ReplaySetup, layout: JointLayout, tr: Transitions, 
         err = np.abs(gap).mean(1)
         for _ in range(refine):
             assert narrow is not None
-            set_state(narrow, q, v)
+            set_transitions(narrow, tr, pad)
             narrow.qfrc_applied[:, layout.dof] = t
             narrow.step(u)
             bad |= narrow.diverged
@@ -85,6 +87,7 @@ def label_transitions(setup: ReplaySetup, layout: JointLayout, tr: Transitions, 
             err = np.abs(gap).mean(1)
         t[bad] = np.nan
         k = len(rows)
+        t[:k][~covered(narrow if narrow is not None else wide, tr.hist_len[rows])] = np.nan
         tau[rows], fit[rows] = t[:k], err[:k]
     if np.isnan(tau).any():
         log.warning("%d of %d transitions diverged in replay: no label", int(np.isnan(tau[:, 0]).sum()), m)

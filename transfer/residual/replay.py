@@ -20,9 +20,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from transfer.replay import rows_before, set_logged_state
 from transfer.residual.data import ReplaySetup, Transitions
 from transfer.residual.hook import ResidualHook
-from transfer.residual.labels import set_state
+from transfer.residual.labels import set_transitions
 from transfer.rollouts import Episode
 
 
@@ -36,7 +37,7 @@ def one_step(setup: ReplaySetup, tr: Transitions, hook: ResidualHook | None = No
     for start in range(0, m, chunk):
         rows = np.arange(start, min(start + chunk, m))
         pad = np.resize(rows, chunk)
-        set_state(sim, tr.qpos[pad], tr.qvel[pad])
+        set_transitions(sim, tr, pad)
         if hook is not None:
             hook.start(tr.prev_ctrl[pad])
         sim.step(tr.ctrl[pad])
@@ -80,7 +81,9 @@ def open_loop(setup: ReplaySetup, episodes: Sequence[Episode], horizon: int, str
         reps = lambda a: np.repeat(a[:, :1], horizon + 1, axis=1)  # noqa: E731
         return OpenLoop(ep_idx, starts, reps(true_q), reps(true_v), true_q, true_v, np.zeros(w, bool))
     sim = setup.sim(w, step_hooks=[hook] if hook is not None else ())
-    set_state(sim, true_q[:, 0], true_v[:, 0], np.array([episodes[e].signals["time"][s] for e, s in zip(ep_idx, starts)]))
+    hist = [rows_before(episodes[e].signals["time"], sig[e]["ctrl"], np.array([s])) for e, s in zip(ep_idx, starts)]
+    set_logged_state(sim, true_q[:, 0], true_v[:, 0], np.array([episodes[e].signals["time"][s] for e, s in zip(ep_idx, starts)]),
+                     *(np.concatenate(part) for part in zip(*hist)))
     if hook is not None:
         hook.start(np.stack([sig[e]["ctrl"][max(s - 1, 0)] for e, s in zip(ep_idx, starts)]))
     pred_q, pred_v = np.empty_like(true_q), np.empty_like(true_v)
