@@ -33,13 +33,12 @@ import numpy as np
 import torch
 from omegaconf import DictConfig, OmegaConf
 
+from policies.checkpoints import completed_iterations, load_checkpoint
 from policies.controller import PolicyController
 from policies.nominal import evaluate_nominal
 from policies.training import (
     TrainBudget,
     WalkCheck,
-    completed_iterations,
-    load_checkpoint,
     make_runner,
     off_policy,
     quiet,

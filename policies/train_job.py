@@ -14,12 +14,11 @@ import numpy as np
 import torch
 from omegaconf import DictConfig
 
+from policies.checkpoints import completed_iterations, load_checkpoint
 from policies.controller import latest_checkpoint
 from policies.training import (
     TrainBudget,
     WalkCheck,
-    completed_iterations,
-    load_checkpoint,
     make_runner,
     off_policy,
     train,

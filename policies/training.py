@@ -36,15 +36,13 @@ from typing import Any
 import numpy as np
 from omegaconf import DictConfig, OmegaConf
 
-from policies.checkpoints import TrainState, completed_iterations, load_checkpoint, make_saves_atomic
+from policies.checkpoints import TrainState, completed_iterations, make_saves_atomic
 from policies.controller import PolicyController
 from policies.deploy import recorded_method
 from policies.nominal import evaluate_nominal
 from robots.errors import UserError
 from transfer.files import write_json
 
-__all__ = ["TrainBudget", "WalkCheck", "completed_iterations", "load_checkpoint", "make_runner", "off_policy",
-           "quiet", "train", "train_cfg"]
 log = logging.getLogger(__name__)
 
 
