@@ -25,18 +25,13 @@ together), inside the prior ranges. In rounds:
    moves no Param by more than half its interval (`CONVERGED`) while the states' step no
    longer lowers the residual (`SETTLED`), at most `rounds`.
 
-Measured (LittleDog standing, 0.1 rad multisine, 1 mrad / 0.02 rad/s noise, 10 s):
-without the state marginalization, damping and armature come out doubled and kp, mass
-+8 %; with round 0's delay searched at nominal gains, 20 % biases. On 60 s logs what
-limits the Params is the window states: a state step that jumps to a worse basin where
-a contact makes or breaks (17 noise stds of correction in one window, at 2.4 times the
-cost a short step reaches) pulls the Params several intervals off (damping +6 %, kp and
-mass +0.25 %); with the damped steps that window replays to the noise and the same fit
-gives all seven within 0.8 % and inside their intervals. What remains is the
-objective's roughness at the intervals' scale (contact onsets and stick-slip a physics
-step earlier or later: a jump of 2 noise variances for 0.001 % of kp) and its flat
-valleys, where the optimizer stops anywhere: across sensor-noise draws the estimates
-spread about 4 times wider than the intervals say (the README's table of draws).
+Why each piece is there (LittleDog standing, 0.1 rad multisine, docs/results.md has the
+figures): without the state marginalization, damping and armature come out biased by a
+factor of two; a delay searched alone at nominal gains biases the rest by tens of
+percent; an undamped state step can jump to a basin where a contact makes or breaks and
+pull the Params several intervals off. The objective stays rough at the intervals' scale
+(contact onsets and stick-slip a physics step earlier or later), with flat valleys where
+the optimizer stops anywhere: hence the profile intervals below.
 
 Before fitting, every Param is perturbed across its range on a few windows: one that
 changes no replayed signal at all (a foot's friction on a robot that touches nothing)
@@ -46,7 +41,8 @@ the Param's profile-likelihood interval (`sysid.methods.profile`: the other Para
 refitted, where the cost rises by chi2(1)), which follows the curved, rough valleys the
 Jacobian's curvature does not see; the estimate moves to the lowest point the profiles
 reach, and a Param whose profile interval is wide or open is flagged. They describe the
-noise, so a fit that cannot replay the logs to about the noise (rms > `MISFIT`) is warned about.
+noise, so a fit that cannot replay the logs to about the noise (rms > `MISFIT`) is a
+misfit: its verdict says so and no Param of it counts as identified.
 """
 
 from __future__ import annotations
