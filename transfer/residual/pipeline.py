@@ -29,6 +29,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
+import torch
 
 from robots.errors import UserError
 from robots.graph import BodyGraph
@@ -76,6 +77,7 @@ def fit_from_logs(graph: BodyGraph, logs: Sequence[str | Path], s: FitSettings =
     tau, fit_err = label_transitions(setup, layout, train, s.eps_nm, s.refine, s.chunk, s.newton)
     val_tau = label_transitions(setup, layout, val, s.eps_nm, s.refine, s.chunk, s.newton)[0] if val is not None else None
     t2 = time.perf_counter()
+    torch.manual_seed(s.train.seed)  # the members' initial weights: seeded, so a fit is reproducible
     model = ResidualModel.build(s.kind, layout.names, s.features, s.hidden, s.members, s.zero_at, robot=graph.name,
                                 base_values=setup.values, control_dt_s=float(graph.meta.control_dt_s),
                                 logs=[str(p) for p in logs])
