@@ -142,7 +142,7 @@ def _eval_run(root: Path, name: str, seed: int, episodes: int = 2) -> None:
 
 
 def test_report_keeps_every_seed_and_counts_a_rerun_once(tmp_path, capsys):
-    from transfer.aggregate import main
+    from transfer.apps.report_runs import main
 
     for s in range(8):
         _eval_run(tmp_path / "sweep", f"{s}_seed={s}", s)

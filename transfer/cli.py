@@ -50,7 +50,7 @@ APPS: dict[tuple[str, ...], tuple[str, str]] = {
 # utility subcommands with plain flags -> (module whose `main(argv)` runs them, what they do)
 UTILITIES: dict[str, tuple[str, str]] = {
     "robot": ("robots.cli", "list | show NAME | check NAME_OR_PATH | add PATH --name NAME (s2r robot -h)"),
-    "report": ("transfer.aggregate", "DIR: one per-body report over every run under DIR"),
+    "report": ("transfer.apps.report_runs", "DIR: one per-body report over every run under DIR"),
     "log": ("transfer.apps.log_info", "info FILE: a rollout log's robot, episodes, signals, rates, recovery"),
 }
 

@@ -101,7 +101,7 @@ def _check(rows: list[dict]) -> None:
             if key not in row:
                 raise ReportError(f"episode row {i}: missing key {key!r}{did_you_mean(key, row)}; "
                                   f"required keys: {', '.join(REQUIRED)}")
-        # rows of several runs (seeds of a sweep) carry their run's `run_key` (transfer.aggregate)
+        # rows of several runs (seeds of a sweep) carry their run's `run_key` (transfer.apps.report_runs)
         ident = tuple(row[k] for k in IDENTITY) + (row["episode"], row.get("run_key"))
         if ident in seen:
             raise ReportError(f"episode row {i}: duplicate episode {dict(zip(IDENTITY + ('episode', 'run_key'), ident))}")
