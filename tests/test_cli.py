@@ -67,6 +67,13 @@ def test_run_hopper_writes_config_and_results(tmp_path):
     drift_cm_s = 100 * config["controller"]["drift_m_s"]
     assert math.isfinite(results["speed_cm_s"]) and 0.6 * drift_cm_s < results["speed_cm_s"] <= 1.05 * drift_cm_s
     assert not (tmp_path / "outputs").exists()
+    from importlib.metadata import version
+
+    prov = json.loads((run_dir / "provenance.json").read_text())
+    assert prov["packages"]["mujoco"] == version("mujoco") and prov["packages"]["rsl-rl-lib"] == version("rsl-rl-lib")
+    head = subprocess.run(["git", "rev-parse", "HEAD"], cwd=Path(__file__).parents[1], capture_output=True, text=True)
+    if head.returncode == 0:  # a git checkout: the run names the commit it ran
+        assert prov["revision"]["commit"] == head.stdout.strip()
 
 
 RUN = ["run", "robot=hopper", "duration_s=0.1", "video=false"]

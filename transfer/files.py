@@ -128,3 +128,30 @@ class RunDirLock:
 
     def __exit__(self, *exc: object) -> None:
         self.release()
+
+
+PROVENANCE_PACKAGES = ("mujoco", "torch", "rsl-rl-lib", "pin", "hydra-core", "mcap", "numpy", "scipy", "tensordict")
+
+
+def provenance(root: Path | None = None) -> dict[str, Any]:
+    """What a run ran on: the code revision (and whether the tree had changes) and the key packages' versions."""
+    import subprocess
+    import sys
+    from importlib.metadata import PackageNotFoundError, version
+
+    root = Path(__file__).resolve().parents[1] if root is None else root
+    revision: dict[str, Any] = {"commit": None, "dirty": None}
+    try:
+        run = lambda *a: subprocess.run(["git", *a], cwd=root, capture_output=True, text=True, timeout=5)  # noqa: E731
+        head = run("rev-parse", "HEAD")
+        if head.returncode == 0:
+            revision = {"commit": head.stdout.strip(), "dirty": bool(run("status", "--porcelain").stdout.strip())}
+    except (OSError, subprocess.SubprocessError):
+        pass  # not a git checkout (an installed package): the versions below still say what ran
+    versions: dict[str, str | None] = {}
+    for name in ("sim2real-transfer", *PROVENANCE_PACKAGES):
+        try:
+            versions[name] = version(name)
+        except PackageNotFoundError:
+            versions[name] = None
+    return {"revision": revision, "python": sys.version.split()[0], "packages": versions}

@@ -5,8 +5,9 @@
         ...                       # build, run, print
         return {"speed_cm_s": 9.1}   # written to out/results.json
 
-Each run writes `config.yaml` (the resolved config) before it starts and
-`results.json` (every figure it printed) when it ends, both in Hydra's run directory.
+Each run writes `config.yaml` (the resolved config) and `provenance.json` (the code
+revision and the installed versions) before it starts and `results.json` (every figure it
+printed) when it ends, all in Hydra's run directory.
 A `UserError` becomes one line on stderr and exit status 1. In a multirun a failed job
 (any exception) is recorded in its `error.txt` and the sweep goes on; re-running the
 sweep into the same `hydra.sweep.dir` skips the jobs that already wrote `results.json`.
@@ -30,7 +31,7 @@ from omegaconf import DictConfig, OmegaConf
 
 from robots.errors import UserError
 from transfer.apps.config_checks import check_config
-from transfer.files import RunDirLock, atomic_write_text, write_json
+from transfer.files import RunDirLock, atomic_write_text, provenance, write_json
 
 CONFIG_DIR = str(Path(__file__).resolve().parents[2] / "configs")
 log = logging.getLogger(__name__)
@@ -79,6 +80,7 @@ def _run(fn: App, cfg: DictConfig, out: Path, mode: RunMode | None) -> None:
         _fail(out, f"bad config: {err}", mode)
         return
     atomic_write_text(out / "config.yaml", OmegaConf.to_yaml(resolved))
+    write_json(out / "provenance.json", provenance())
     try:
         check_config(cfg)
         results = fn(cfg, out)
