@@ -28,15 +28,21 @@ def recorded_method(info: dict) -> str:
     return DR_METHODS.get(str(info.get("dr", "dr")), "dr")
 
 
-def from_run(run_dir: Path, target: Target, name: str | None = None) -> Method:
-    """The deployed policy of a run (best.pt, else the newest checkpoint) at the target's command speed."""
+def task_of(info: dict):
+    """The walk task a run trained on, from its policy.json (the default task where it records none)."""
     import hydra
 
-    from policies.controller import PolicyController, load_actor
     from transfer.tasks.walk import WalkTask
 
+    return hydra.utils.instantiate(info["task"]) if "_target_" in info.get("task", {}) else WalkTask()
+
+
+def from_run(run_dir: Path, target: Target, name: str | None = None) -> Method:
+    """The deployed policy of a run (best.pt, else the newest checkpoint) at the target's command speed."""
+    from policies.controller import PolicyController, load_actor
+
     actor, info = load_actor(Path(run_dir))
-    task = hydra.utils.instantiate(info["task"]) if "_target_" in info.get("task", {}) else WalkTask()
+    task = task_of(info)
     command = (target.command_speed_cm_s / 100.0, 0.0)
     history_len = int(info.get("history_len", 0))
     return Method(name or recorded_method(info),

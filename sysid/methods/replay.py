@@ -105,7 +105,7 @@ class Replay:
     def residual(self, pdict, x: np.ndarray | None = None) -> np.ndarray:
         """(N,) residual at pdict's values, or (N, k) for k columns x of its free values."""
         x = pdict.as_vector() if x is None else x
-        with _quiet_absl():
+        with quiet_absl():
             residuals, _, _ = self.residual_fn(x, pdict)
         return np.concatenate(residuals, axis=0)
 
@@ -198,7 +198,7 @@ class Replay:
                 times, qpos, qvel = data.measured(ep, w)
                 signals.append(self.mjs.TimeSeries(times, np.hstack([qpos, qvel]), self.mapping))
                 self._index[id(signals[-1])] = i
-            with _quiet_absl():  # one "missing sensors" warning per window otherwise
+            with quiet_absl():  # one "missing sensors" warning per window otherwise
                 self.sequences.append(self.mjs.ModelSequences(
                     f"log{e}", problem.spec, [f"rows{self.windows[i].start}" for i in mine],
                     [self.states[i] for i in mine], controls, signals, allow_missing_sensors=True,
@@ -269,7 +269,7 @@ def rotation_vector(q_from: np.ndarray, q_to: np.ndarray) -> np.ndarray:
 
 
 @contextlib.contextmanager
-def _quiet_absl() -> Iterator[None]:
+def quiet_absl() -> Iterator[None]:
     """mujoco.sysid logs through absl; keep its per-window warnings out of our output."""
     try:
         from absl import logging as absl_logging

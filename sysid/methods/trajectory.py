@@ -62,7 +62,7 @@ from sysid.backend import mujoco_sysid
 from sysid.estimate import Estimate, ParamEstimate
 from sysid.identifiability import assess
 from sysid.methods import delay, profile, shooting
-from sysid.methods.replay import Replay, _quiet_absl
+from sysid.methods.replay import Replay, quiet_absl
 from sysid.problem import SysidProblem
 
 log = logging.getLogger(__name__)
@@ -224,7 +224,7 @@ def _least_squares(replay: Replay, numbers: dict[str, float], free: list[str], m
     mjs = replay.mjs
     pdict = replay.parameters(numbers, free).move_off_bounds()
     trace = io.StringIO()
-    with _quiet_absl():
+    with quiet_absl():
         opt, result = mjs.optimize(pdict, replay.residual_fn, optimizer="mujoco", verbose=False, max_iters=max_iters,
                                    jacobian=lambda x, r: replay.jacobian(pdict, x), output=trace, **LM_OPTIONS)
     lines = [ln for ln in trace.getvalue().splitlines() if ln.strip()]

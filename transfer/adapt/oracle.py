@@ -60,8 +60,9 @@ class Oracle:
     def factory(self, pset: ParameterSet, command: tuple[float, float]):
         """A ControllerFactory that tells the teacher pset's Params (nominal elsewhere)."""
         from policies.controller import PolicyController
+        from policies.deploy import task_of
 
-        task = _task(self.info)
+        task = task_of(self.info)
 
         def make(graph, model):
             # never `model`: it may carry the Params already; relative values need the nominal
@@ -69,11 +70,3 @@ class Oracle:
             return PolicyController(graph, model, WithContext(self.actor, u), task, command)
 
         return make
-
-
-def _task(info: dict):
-    import hydra
-
-    from transfer.tasks.walk import WalkTask
-
-    return hydra.utils.instantiate(info["task"]) if "_target_" in info["task"] else WalkTask()

@@ -178,10 +178,10 @@ def _s(v) -> str:
 
 def _student(run: Path):
     from policies.controller import PolicyController, load_actor
-    from transfer.adapt.oracle import _task
+    from policies.deploy import task_of
 
     actor, info = load_actor(run)
-    return actor, info, lambda g, m, cmd: PolicyController(g, m, actor, _task(info), cmd, int(info["history_len"]))
+    return actor, info, lambda g, m, cmd: PolicyController(g, m, actor, task_of(info), cmd, int(info["history_len"]))
 
 
 def _calibration(cfg: DictConfig, graph, run: Path, out: Path) -> dict:
