@@ -92,7 +92,7 @@ def train_adaptive(cfg: DictConfig, out: Path) -> dict:
     runner.alg.actor.nominal_context.copy_(torch.as_tensor(nominal_u, dtype=torch.float32))
     _annotate(teacher_dir, {"privileged": priv.to_json(), "privileged_labels": priv.labels, "role": "teacher",
                             "method": "oracle"})
-    print(f"phase 1: teacher with the privileged group ({priv.width} values: {', '.join(priv.labels)})")
+    log.info(f"phase 1: teacher with the privileged group ({priv.width} values: {', '.join(priv.labels)})")
     budget = TrainBudget(int(cfg.max_iterations), float(cfg.time_budget_s), int(cfg.eval_every))
     teacher_result = train(runner, env, graph, task, teacher_dir, budget, walk, seed)
     runner.save(str(teacher_dir / f"model_{runner.current_learning_iteration}.pt"))
@@ -126,7 +126,7 @@ def train_adaptive(cfg: DictConfig, out: Path) -> dict:
         "state_key": "student_state_dict", "history_len": history_len, "privileged": priv.to_json(),
         "privileged_labels": priv.labels, "adapt": {"method": adapt["method"], "teacher": "teacher"},
     }, indent=2))
-    print(f"phase 2: adaptation module over {history_len} steps of history ({env.num_envs} envs)")
+    log.info(f"phase 2: adaptation module over {history_len} steps of history ({env.num_envs} envs)")
     student_result = _phase2(srunner, env, graph, task, out, student, walk, seed, history_len)
     student_steps = student_result["iterations"] * scfg["num_steps_per_env"] * env.num_envs
     return {"robot": graph.name, "dr": cfg.dr_name, "adapt": adapt["method"], "teacher": teacher_result,
@@ -155,11 +155,11 @@ def _phase2(runner, env, graph, task, out: Path, student: dict, walk: WalkCheck,
         wall = time.perf_counter() - t0
         row = {"iteration": completed_iterations(runner), "wall_time_s": wall, **ev, **losses}
         history.append(row)
-        print(f"student it {row['iteration']:5d}  latent loss {losses.get('latent', float('nan')):.4f}  Param RMSE "
+        log.info(f"student it {row['iteration']:5d}  latent loss {losses.get('latent', float('nan')):.4f}  Param RMSE "
               f"{losses.get('param_rmse', float('nan')):.3f}  nominal success {ev['success_rate']:4.0%}  speed "
-              f"{ev['speed_cm_s']:5.2f} cm/s  elapsed {wall:5.0f} s", flush=True)
+              f"{ev['speed_cm_s']:5.2f} cm/s  elapsed {wall:5.0f} s")
         if wall >= budget_s:
-            print(f"phase 2 time budget of {budget_s:g} s reached")
+            log.info(f"phase 2 time budget of {budget_s:g} s reached")
             break
     runner.save(str(out / f"model_{runner.current_learning_iteration}.pt"))
     final = history[-1]

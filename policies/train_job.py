@@ -72,7 +72,7 @@ def train_run(cfg: DictConfig, out: Path) -> dict:
     if cfg.resume:
         ckpt = latest_checkpoint(out)
         load_checkpoint(runner, ckpt)
-        print(f"resumed from {ckpt.name} at iteration {completed_iterations(runner)}")
+        log.info(f"resumed from {ckpt.name} at iteration {completed_iterations(runner)}")
     budget = TrainBudget(int(cfg.max_iterations), float(cfg.time_budget_s), int(cfg.eval_every),
                          float(cfg.max_diverged_fraction))
     walk = WalkCheck(int(cfg.eval_episodes), float(cfg.eval_duration_s), tuple(cfg.walk_command),

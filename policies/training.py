@@ -165,9 +165,9 @@ def train(runner, env, graph, task, out: Path, budget: TrainBudget, walk: WalkCh
         cur = "" if curriculum is None else (f"  no-fall {row['train_no_fall']:4.0%}  "
                                              f"curriculum {row['curriculum_factor']:.2f}")
         div = f"  diverged {diverged}/{ended}" if diverged else ""
-        print(f"it {it:5d}  {row['steps_per_s']:7.0f} steps/s  reward {rew:7.2f}  nominal success "
+        log.info(f"it {it:5d}  {row['steps_per_s']:7.0f} steps/s  reward {rew:7.2f}  nominal success "
               f"{ev['success_rate']:4.0%}  speed {ev['speed_cm_s']:5.2f} cm/s{cur}{div}  elapsed {wall - wall0:5.0f} s  "
-              f"ETA {max(0.0, (wall - wall0) / max(done, 1e-9) - (wall - wall0)):5.0f} s", flush=True)
+              f"ETA {max(0.0, (wall - wall0) / max(done, 1e-9) - (wall - wall0)):5.0f} s")
         if ended and diverged / ended > budget.max_diverged_fraction:
             raise UserError(f"training stopped at iteration {it}: {diverged} of the last chunk's {ended} episodes "
                             f"diverged ({diverged / ended:.0%} > max_diverged_fraction="
@@ -176,7 +176,7 @@ def train(runner, env, graph, task, out: Path, budget: TrainBudget, walk: WalkCh
         if walking and walk.stop_when_walking:
             break
         if wall - wall0 >= budget.time_budget_s:
-            print(f"time budget of {budget.time_budget_s:g} s reached")
+            log.info(f"time budget of {budget.time_budget_s:g} s reached")
             break
     return {**_result(state, completed_iterations(runner), steps_per_it), "complete": True}
 

@@ -87,10 +87,10 @@ def _run(fn: App, cfg: DictConfig, out: Path, mode: RunMode | None) -> None:
     except UserError as err:
         _fail(out, str(err), mode)
         return
-    except Exception:
+    except Exception:  # a bug, not a user's mistake: re-raised, except inside a sweep
         if mode != RunMode.MULTIRUN:
             raise
-        # one broken job must not stop the sweep: record it, let the others run
+        # one broken job must not stop the sweep: its traceback goes to its error.txt, the others run
         _fail(out, traceback.format_exc(), mode)
         return
     (out / "error.txt").unlink(missing_ok=True)
