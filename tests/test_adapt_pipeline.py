@@ -57,7 +57,7 @@ def test_train_adapt_runs_both_phases_and_saves_a_deployable_student(run):
 def test_adaptive_and_oracle_evaluate_on_the_same_episodes(run):
     from policies.deploy import from_run
     from transfer.adapt.oracle import Oracle
-    from transfer.apps.adapt_eval import pooled_comparison
+    from transfer.report import POOLED, pairwise_tests
 
     graph = load_robot("littledog")
     target = Target.from_config(TARGET)
@@ -67,9 +67,10 @@ def test_adaptive_and_oracle_evaluate_on_the_same_episodes(run):
     assert u[oracle.layout.labels.index("trunk_mass")] > 1.0  # the oracle is told the heavy trunk
     rows = evaluate(graph, target, from_run(run, target).make_controller, "adaptive", 2, 0, 1)
     rows += evaluate(graph, target, oracle.factory(member.pset, (0.1, 0.0)), "oracle", 2, 0, 1)
-    pooled, tests = pooled_comparison(rows, np.random.default_rng(0))
-    assert {p["method"] for p in pooled} == {"adaptive", "oracle"}
-    assert tests[0]["a"] == "adaptive" and tests[0]["b"] == "oracle" and 0 <= tests[0]["success_p"] <= 1
+    assert [r["episode"] for r in rows if r["method"] == "adaptive"] == [r["episode"] for r in rows if r["method"] == "oracle"]
+    tests = [t for t in pairwise_tests(rows, np.random.default_rng(0)) if t["member"] == POOLED]
+    assert [(t["method_a"], t["method_b"]) for t in tests] == [("adaptive", "oracle")]
+    assert 0 <= tests[0]["success_p"] <= 1 and 0 <= tests[0]["return_p"] <= 1
 
 
 def teacher_task(info):

@@ -334,12 +334,10 @@ def test_training_stops_with_one_line_when_its_episodes_diverge(tmp_path):
 # --- 8. sysid says when its model cannot fit the logs ------------------------------------------
 def test_sysid_of_one_param_under_misspecification_is_a_misfit_not_identified(tmp_path):
     from test_sysid_app import write_log
-    from test_sysid_support import ARM_TRUTH, record_arm, write_arm
-
-    from sysid.record import SensorNoise
+    from test_sysid_support import ARM_TRUTH, record_arm, sensor_noise, write_arm
 
     arm = load_robot(write_arm(tmp_path / "robots"))
-    write_log(tmp_path / "arm.mcap", [record_arm(arm, ARM_TRUTH, 2.0, SensorNoise(1e-3, 2e-2))])
+    write_log(tmp_path / "arm.mcap", [record_arm(arm, ARM_TRUTH, 2.0, sensor_noise(1e-3, 2e-2))])
     env = {**os.environ, "S2R_ROBOTS": str(tmp_path / "robots")}
     res = subprocess.run([sys.executable, "-m", "transfer.cli", "sysid", "robot=arm2", "logs=[arm.mcap]",
                           "params=[body/fore/mass]", "method=trajectory", "max_windows=6", "rounds=2",

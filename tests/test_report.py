@@ -108,6 +108,9 @@ def test_pairwise_tests_every_pair_with_holm():
         assert t["speed_p_holm"] >= t["speed_p"] - 1e-15
     strong = [t for t in tests if {t["method_a"], t["method_b"]} == {"trot", "none"}]
     assert all(t["better"] == "trot" and t["better_success"] == "trot" for t in strong)
+    # returns follow success (10 per success): trot's return is higher and the permutation test sees it
+    assert all(t["return_a"] > t["return_b"] and t["return_p_holm"] < 0.05 for t in strong if t["method_a"] == "trot")
+    assert all(t["return_p_holm"] >= t["return_p"] - 1e-15 for t in tests)
     json.dumps(tests, allow_nan=False)
 
 

@@ -7,7 +7,7 @@ import dataclasses
 
 import numpy as np
 import pytest
-from test_sysid_support import ARM_TRUTH, record_arm, record_littledog, write_arm
+from test_sysid_support import ARM_TRUTH, record_arm, record_littledog, sensor_noise, write_arm
 
 from robots.errors import UserError
 from robots.graph import load_robot
@@ -15,9 +15,8 @@ from sysid.methods.delay import estimate_delay
 from sysid.methods.regressor import fit_regressor
 from sysid.methods.trajectory import fit_trajectory
 from sysid.problem import Noise, build_problem
-from sysid.record import SensorNoise
 
-NOISE = SensorNoise(qpos=1e-3, qvel=2e-2)
+NOISE = sensor_noise(qpos=1e-3, qvel=2e-2)
 DT = 0.002  # physics step of both robots [s]
 
 
@@ -82,7 +81,7 @@ def test_delay_method_alone(arm):
 def test_regressor_on_the_hung_robot_base_parameters_and_consistency():
     graph = load_robot("littledog")
     truth = {"joint/.*/damping": 0.018, "joint/.*/armature": 0.0007, "body/.*_shin/mass": 0.06}
-    ep = record_littledog(truth, 2.0, SensorNoise(1e-4, 2e-3), amplitude_rad=0.3, hung=True, substeps=1)
+    ep = record_littledog(truth, 2.0, sensor_noise(1e-4, 2e-3), amplitude_rad=0.3, hung=True, every_physics_step=True)
     problem = build_problem(graph, [ep], list(truth), needs=["actuator_force"], noise=Noise(1e-4, 2e-3))
     est = fit_regressor(problem, np.random.default_rng(0), max_samples=500)
     for address in ("joint/.*/damping", "joint/.*/armature"):
@@ -97,7 +96,7 @@ def test_regressor_on_the_hung_robot_base_parameters_and_consistency():
     with pytest.raises(UserError, match="the regressor fits body masses and joint"):
         fit_regressor(build_problem(graph, [ep], ["actuator/.*/kp"], needs=["actuator_force"]),
                       np.random.default_rng(0))
-    standing = record_littledog({}, 1.0, SensorNoise())
+    standing = record_littledog({}, 1.0, sensor_noise())
     with pytest.raises(UserError, match="needs logs of the robot hung from its base"):
         fit_regressor(build_problem(graph, [standing], ["joint/.*/damping"]), np.random.default_rng(0))
 

@@ -15,10 +15,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 import yaml
-from test_sysid_support import ARM_TRUTH, record_arm, record_littledog, write_arm
+from test_sysid_support import ARM_TRUTH, record_arm, record_littledog, sensor_noise, write_arm
 
 from robots.graph import load_robot
-from sysid.record import SensorNoise
 from transfer.logs import LogWriter
 from transfer.rollouts import Episode
 
@@ -42,9 +41,9 @@ def s2r(*args: str, cwd: Path) -> subprocess.CompletedProcess:
 def work(tmp_path_factory) -> Path:
     root = tmp_path_factory.mktemp("sysid_app")
     arm = load_robot(write_arm(root / "robots"))
-    write_log(root / "arm.mcap", [record_arm(arm, ARM_TRUTH, 4.0, SensorNoise(1e-3, 2e-2))])
-    write_log(root / "noforce.mcap", [record_arm(arm, ARM_TRUTH, 1.0, SensorNoise())], drop=("actuator_force",))
-    write_log(root / "dog.mcap", [record_littledog({}, 1.0, SensorNoise())])
+    write_log(root / "arm.mcap", [record_arm(arm, ARM_TRUTH, 4.0, sensor_noise(1e-3, 2e-2))])
+    write_log(root / "noforce.mcap", [record_arm(arm, ARM_TRUTH, 1.0, sensor_noise())], drop=("actuator_force",))
+    write_log(root / "dog.mcap", [record_littledog({}, 1.0, sensor_noise())])
     return root
 
 

@@ -10,7 +10,7 @@ import dataclasses
 import mujoco
 import numpy as np
 import pytest
-from test_sysid_support import ARM_TRUTH, record_arm, record_littledog, write_arm
+from test_sysid_support import ARM_TRUTH, record_arm, record_littledog, sensor_noise, write_arm
 
 from robots.errors import UserError
 from robots.graph import load_robot
@@ -20,7 +20,6 @@ from sysid.methods.replay import Replay
 from sysid.methods.trajectory import check_informative
 from sysid.params import fit_param
 from sysid.problem import build_problem
-from sysid.record import SensorNoise
 from transfer.rollouts import Episode
 
 
@@ -31,7 +30,7 @@ def arm(tmp_path_factory):
 
 @pytest.fixture(scope="module")
 def arm_log(arm) -> Episode:
-    return record_arm(arm, ARM_TRUTH, 2.0, SensorNoise())
+    return record_arm(arm, ARM_TRUTH, 2.0, sensor_noise())
 
 
 def one_line(err: pytest.ExceptionInfo) -> str:
@@ -66,7 +65,7 @@ def test_jacobian_leaves_the_parameters_where_they_were(arm, arm_log):
 
 def test_delay_of_a_whole_number_of_steps_replays_exactly_on_littledog():
     """0.012 s = 6 steps at 2 ms: float rounding mixes 6 and 7 steps; the replay matches it."""
-    ep = record_littledog({"actuator/.*/delay": 0.012}, 2.0, SensorNoise())
+    ep = record_littledog({"actuator/.*/delay": 0.012}, 2.0, sensor_noise())
     problem = build_problem(load_robot("littledog"), [ep], ["actuator/.*/delay"], window_s=0.3)
     replay = Replay(problem)
     exact = replay.residual(replay.parameters({"actuator/.*/delay": 0.012}, []))
@@ -127,7 +126,7 @@ def test_params_the_logs_cannot_inform_are_one_line_errors(arm, arm_log):
     with pytest.raises(UserError) as err:
         check_informative(problem, {"geom/fore_geom/friction": 1.0}, np.random.default_rng(0), 1)
     assert "cannot be informed by these logs" in one_line(err) and "never touch anything" in str(err.value)
-    hung = record_littledog({}, 1.0, SensorNoise(), hung=True)
+    hung = record_littledog({}, 1.0, sensor_noise(), hung=True)
     assert "root" not in hung.meta.joint_names
     with pytest.raises(UserError) as err:
         build_problem(load_robot("littledog"), [hung], ["body/trunk/mass"])
@@ -160,10 +159,10 @@ def test_missing_sysid_extra_names_the_install(monkeypatch):
 
 
 def test_logs_without_the_free_joint_are_of_the_hung_robot(littledog):
-    hung = record_littledog({}, 1.0, SensorNoise(), hung=True)
+    hung = record_littledog({}, 1.0, sensor_noise(), hung=True)
     model, _ = data.model_for(littledog, [hung])
     assert model.nq == 12 and not np.any(model.jnt_type == mujoco.mjtJoint.mjJNT_FREE)
-    standing = record_littledog({}, 1.0, SensorNoise())
+    standing = record_littledog({}, 1.0, sensor_noise())
     assert data.model_for(littledog, [standing])[0].nq == 19
     with pytest.raises(UserError, match="some logs are of the robot on the ground and some of it hung"):
         data.model_for(littledog, [hung, standing])

@@ -13,9 +13,9 @@ from pathlib import Path
 import numpy as np
 
 from robots.graph import BodyGraph, load_robot
-from sysid.record import SensorNoise, record
 from transfer.excitation import ExcitationController, fixed_base
 from transfer.parameter_set import ParameterSet
+from transfer.recorder import record_in_memory
 from transfer.rollouts import Episode
 from transfer.sim import Sim
 
@@ -83,17 +83,22 @@ def write_arm(root: Path) -> Path:
     return folder / "robot.yaml"
 
 
-def record_arm(graph: BodyGraph, values: dict, duration_s: float, noise: SensorNoise, seed: int = 0,
+def sensor_noise(qpos: float = 0.0, qvel: float = 0.0) -> dict:
+    """The recorder's sensor noise: std of the logged qpos [rad or m] and qvel [rad/s or m/s]."""
+    return {"qpos_std": qpos, "qvel_std": qvel}
+
+
+def record_arm(graph: BodyGraph, values: dict, duration_s: float, noise: dict, seed: int = 0,
                amplitude_rad: float = 0.4) -> Episode:
     """An excitation log of the arm under values, with sensor noise; truth for every address."""
     sim = Sim(graph, 1, nthread=1)
     sim.apply(ParameterSet.from_dict(values))
     exc = ExcitationController(graph, sim.model, amplitude_rad=amplitude_rad, seed=seed)
-    return record(sim, exc, duration_s, noise, np.random.default_rng(seed), truth=list(values))
+    return record_in_memory(sim, exc, duration_s, noise, np.random.default_rng(seed), truth=list(values))[0]
 
 
-def record_littledog(values: dict, duration_s: float, noise: SensorNoise, seed: int = 0,
-                     amplitude_rad: float = 0.1, hung: bool = False, substeps: int | None = None) -> Episode:
+def record_littledog(values: dict, duration_s: float, noise: dict, seed: int = 0,
+                     amplitude_rad: float = 0.1, hung: bool = False, every_physics_step: bool = False) -> Episode:
     """LittleDog standing (or hung from its trunk, as `controller.base=fixed`) under values."""
     graph = load_robot("littledog")
     if hung:
@@ -102,4 +107,5 @@ def record_littledog(values: dict, duration_s: float, noise: SensorNoise, seed: 
     sim.apply(ParameterSet.from_dict(values))
     exc = ExcitationController(graph, sim.model, amplitude_rad=amplitude_rad, seed=seed,
                                base="fixed" if hung else "standing")
-    return record(sim, exc, duration_s, noise, np.random.default_rng(seed), truth=list(values), substeps=substeps)
+    return record_in_memory(sim, exc, duration_s, noise, np.random.default_rng(seed), truth=list(values),
+                            every_physics_step=every_physics_step)[0]

@@ -6,7 +6,9 @@
                                 recording, columns(sim.model)) for e in range(episodes)]
     rows = record(sim, ctrl, steps, writer, ids, noise, rng)
 
-`s2r rollout`, sysid's and the residual's in-process recordings all go through `record`.
+`s2r rollout`, sysid's and the residual's in-process recordings all go through `record`;
+`MemoryWriter` takes the writer's place where the episodes stay in memory (tests, fits
+on a fresh recording), and `record_in_memory` is the one-call form of that.
 A row holds the state, the command and the torques and sensors of (state t, command t):
 `batch.forward()` after writing the controls, before the step, so one row belongs
 together (delays included). Sensor noise (`noise`: `qpos_std` rad or m, rotations as a
@@ -24,7 +26,7 @@ import numpy as np
 from robots.graph import BodyGraph
 from transfer.excitation import EditedGraph
 from transfer.logs import FREE_SUFFIXES, LogWriter
-from transfer.rollouts import EpisodeMeta
+from transfer.rollouts import Episode, EpisodeMeta
 from transfer.sim import Sim
 from transfer.spatial import noisy_qpos
 
@@ -34,7 +36,7 @@ TOUCH_SITE_SCALE = 1.2
 _FREE, _BALL = mujoco.mjtJoint.mjJNT_FREE.value, mujoco.mjtJoint.mjJNT_BALL.value
 
 
-def record(sim: Sim, controller, steps: int, writer: LogWriter, ids: list[int], noise: dict,
+def record(sim: Sim, controller, steps: int, writer: LogWriter | MemoryWriter, ids: list[int], noise: dict,
            rng: np.random.Generator) -> int:
     """Reset sim, run steps control steps, log every row to writer; returns rows logged.
 
@@ -45,7 +47,9 @@ def record(sim: Sim, controller, steps: int, writer: LogWriter, ids: list[int], 
     model = sim.model
     force = sim.batch.bind("actuator_force")
     sensors = sim.batch.bind("sensordata") if model.nsensordata else None
-    touch = np.array([model.sensor(f"{f}_touch").adr[0] for f in sim.graph.meta.feet], dtype=int)
+    names = {model.sensor(i).name for i in range(model.nsensor)}
+    touch = np.array([model.sensor(f"{f}_touch").adr[0] for f in sim.graph.meta.feet if f"{f}_touch" in names],
+                     dtype=int)
     quats = [slice(a, a + 4) for a, t in _joint_qpos(model) if t in (_FREE, _BALL)]
     block = writer.rows_per_block(sim.dt)
     buf: dict[str, np.ndarray] = {}
@@ -67,7 +71,8 @@ def record(sim: Sim, controller, steps: int, writer: LogWriter, ids: list[int], 
         row = {"time": sim.time, "qpos": qpos, "qvel": qvel, "ctrl": ctrl, "actuator_force": force}
         if sensors is not None:
             row["sensordata"] = sensors
-            row["contacts"] = sensors[:, touch] > 0
+            if touch.size:
+                row["contacts"] = sensors[:, touch] > 0
         for name, v in row.items():
             if name not in buf:
                 buf[name] = np.zeros((block, *v.shape), v.dtype)
@@ -86,6 +91,55 @@ def record(sim: Sim, controller, steps: int, writer: LogWriter, ids: list[int], 
     for i in ids:
         writer.end_episode(i)
     return rows
+
+
+class MemoryWriter:
+    """A LogWriter's episode calls, kept in memory: `episodes()` gives them as Episodes."""
+
+    def __init__(self) -> None:
+        self._metas: list[EpisodeMeta] = []
+        self._rows: list[dict[str, list[np.ndarray]]] = []
+
+    def begin_episode(self, meta: EpisodeMeta, recording=None, columns=None) -> int:
+        self._metas.append(meta)
+        self._rows.append({})
+        return len(self._metas) - 1
+
+    def rows_per_block(self, control_dt_s: float) -> int:
+        return 1024
+
+    def append(self, episode: int, signals: dict[str, np.ndarray]) -> None:
+        for name, value in signals.items():
+            self._rows[episode].setdefault(name, []).append(np.array(value, dtype=float))
+
+    def end_episode(self, episode: int) -> None:
+        pass
+
+    def episodes(self) -> list[Episode]:
+        return [Episode(meta=m, signals={k: np.concatenate(v) for k, v in rows.items()})
+                for m, rows in zip(self._metas, self._rows)]
+
+
+def record_in_memory(sim: Sim, controller, duration_s: float, noise: dict | None = None,
+                     rng: np.random.Generator | None = None, truth=(), every_physics_step: bool = False) -> list[Episode]:
+    """Every environment of sim under controller for duration_s, as Episodes (truth: addresses in meta.params).
+
+    every_physics_step: a row (and a controller call) per physics step, the rate the
+    torque regressor's accelerations want; by default a row is a control step.
+    """
+    noise = {"qpos_std": 0.0, "qvel_std": 0.0, **(noise or {})}
+    rng = np.random.default_rng(0) if rng is None else rng
+    decimation = sim.decimation
+    if every_physics_step:
+        sim.decimation = 1
+    try:
+        writer = MemoryWriter()
+        ids = [writer.begin_episode(episode_meta(sim, sim.graph, "", list(truth), "sim", label(controller), 0, e))
+               for e in range(sim.num_envs)]
+        record(sim, controller, int(round(duration_s / sim.dt)) + 1, writer, ids, noise, rng)
+    finally:
+        sim.decimation = decimation
+    return writer.episodes()
 
 
 def with_touch_sensors(graph: BodyGraph) -> BodyGraph:
@@ -140,7 +194,7 @@ def episode_meta(sim: Sim, graph: BodyGraph, member: str, values, target: str, c
     return EpisodeMeta(
         robot=graph.name, controller=controller, seed=seed,
         params={address: sim.read(address, ids)[0].ravel().tolist() for address in values},
-        target=f"{target}/{member}",
+        target=f"{target}/{member}" if member else target,
         joint_names=tuple(model.joint(j).name for j in range(model.njnt)),
         actuator_names=tuple(model.actuator(i).name for i in range(model.nu)),
         feet=tuple(graph.meta.feet), timestep_s=timestep, control_dt_s=timestep * sim.decimation, source="sim",

@@ -8,6 +8,8 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
+from transfer.episodes import run_episode
+
 log = logging.getLogger(__name__)
 
 
@@ -20,19 +22,20 @@ def render_video(sim, controller, duration_s: float, path: Path, fps: int = 30) 
     except Exception as err:  # no GL context on this machine: skip, say why
         log.info("no video: offscreen rendering unavailable (%s)", str(err).splitlines()[0])
         return False
-    sim.reset()
     every = max(1, int(round(1.0 / (fps * sim.dt))))
     frames: list = []
     cam = mujoco.MjvCamera()
     cam.type = mujoco.mjtCamera.mjCAMERA_TRACKING
     cam.trackbodyid = 1
     cam.distance, cam.elevation, cam.azimuth = 1.2, -20.0, 120.0
-    for k in range(int(round(duration_s / sim.dt))):
-        sim.step(controller(sim.time, sim.qpos, sim.qvel))
+
+    def frame(k: int) -> None:
         if k % every == 0:
-            model, data = sim.data(0)
+            _, data = sim.data(0)
             renderer.update_scene(data, cam)
             frames.append(np.asarray(renderer.render()))
+
+    run_episode(sim, controller, duration_s, after_step=frame)
     imageio.mimsave(path, frames, fps=fps)
     log.info("video in %s", path)
     return True

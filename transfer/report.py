@@ -14,7 +14,8 @@ are added per robot × target × method; they treat episodes of all members as o
 
 Success rates carry 95 % Wilson intervals; means (speed, return) percentile-bootstrap
 intervals. Pairwise tests compare every two methods on one robot × target × member:
-Fisher's exact test on success and a permutation test on speed (see `transfer.stats`).
+Fisher's exact test on success and a permutation test on speed and on return (see
+`transfer.stats`; the return tests draw after all speed tests).
 Holm's correction runs over the method pairs of that member, separately for success and
 speed: the family is "which methods differ on this board", as in the LittleDog reports.
 The pooled tests (member "all", after the per-member ones) treat the episodes of all
@@ -79,6 +80,10 @@ class PairTest:
     better_success: str | None
     better_speed: str | None
     better: str | None
+    return_a: float | None = None
+    return_b: float | None = None
+    return_p: float | None = None
+    return_p_holm: float | None = None
 
 
 def _clean(v):
@@ -193,7 +198,31 @@ def pairwise_tests(rows: list[dict], rng: np.random.Generator, alpha: float = AL
             test = PairTest(robot, target, member, a, b, na, nb, ra, rb, ps, hs, va, vb, _clean(pv), _clean(hv),
                             better_success, better_speed, better_success or better_speed)
             out.append(dataclasses.asdict(test))
+    by_key = _group(out, ("robot", "target", "member"))
+    for (robot, target, member), group in groups:
+        by_method = _group(group, ("method",))
+        tests = by_key.get((robot, target, member), [])
+        raw_p = []
+        for t in tests:
+            xa, xb = _values(by_method[(t["method_a"],)], "return"), _values(by_method[(t["method_b"],)], "return")
+            t.update(return_a=_mean(xa), return_b=_mean(xb), return_p=_clean(compare_means(xa, xb, rng)))
+            raw_p.append(np.nan if t["return_p"] is None else t["return_p"])
+        for t, h in zip(tests, holm(raw_p)):
+            t["return_p_holm"] = _clean(h)
     return out
+
+
+def format_pairwise(tests: list[dict], member: str = POOLED, method: str | None = None) -> str:
+    """One line per test of member (default the pooled ones), optionally only those involving method."""
+    lines = []
+    for t in tests:
+        if t["member"] != member or (method is not None and method not in (t["method_a"], t["method_b"])):
+            continue
+        lines.append(f"{t['robot']} / {t['target']} / {member}: {t['method_a']} vs {t['method_b']}   success "
+                     f"{100 * t['success_a']:.1f}% vs {100 * t['success_b']:.1f}% (Fisher p={_fmt(t['success_p'], '.3g')}, "
+                     f"Holm {_fmt(t['success_p_holm'], '.3g')})   return {_fmt(t['return_a'], '.2f')} vs "
+                     f"{_fmt(t['return_b'], '.2f')} (permutation p={_fmt(t['return_p'], '.3g')})")
+    return "\n".join(lines)
 
 
 def _fmt(v, spec: str = ".1f") -> str:

@@ -11,10 +11,10 @@ left out. Every member of every target is evaluated as a one-member target (the 
 needs the member's Params), with the same seeded episodes for every method
 (`seed · 1000 + member index`, so the episodes differ from `s2r eval`'s).
 
-Besides the per-member report of `transfer.report` (`<target>/report.md`), a pooled
-comparison per body × target: success (95 % Wilson) and return (95 % bootstrap) per
-method, and Fisher's exact test (success) and a permutation test (return) of adaptive
-against dr and against oracle, episodes of all members pooled.
+Each target gets the report of `transfer.report` (`<target>/report.md`): per member and
+pooled, success (95 % Wilson), speed and return (95 % bootstrap) per method, and the
+pairwise tests (Fisher on success, permutation on speed and return, Holm-adjusted); the
+console and `adaptation.md` show the pooled tests involving `adaptive`.
 
 The online estimator (`calibration`): coverage of its 95 % intervals at
 `calibration.at_s`, on fresh draws of the run's training DR and on every target member.
@@ -25,8 +25,8 @@ Latency (`latency`): from the nominal robot, each jump's ParameterSet is applied
 `jump_s`; the settling time of the jumped Param's estimate and of the latent ẑ
 (`transfer.adapt.estimates.settling`), over the episodes that did not fall.
 
-results.json: `pooled` (per target and method), `tests`, `calibration`, `latency`, and
-the per-member `rows` and `pairwise` of the reports.
+results.json: `pooled` (per target and method), `tests` (every pairwise test, per member
+and pooled), `calibration` and `latency`.
 """
 
 from __future__ import annotations
@@ -47,9 +47,8 @@ from transfer.adapt.oracle import Oracle
 from transfer.apps.common import hydra_app
 from transfer.evaluate import evaluate
 from transfer.parameter_set import ParameterSet
-from transfer.report import format_table, write_report
+from transfer.report import format_pairwise, format_table, write_report
 from transfer.sim import Sim
-from transfer.stats import bootstrap_mean_interval, compare_means, compare_rates, wilson_interval
 from transfer.targets import Perturbation, Target, perturb_initial_state
 
 log = logging.getLogger(__name__)
@@ -69,7 +68,7 @@ def main(cfg: DictConfig, out: Path) -> dict:
     graph = load_robot(cfg.robot.name)
     oracle = Oracle.load(run / "teacher")
     result: dict = {"robot": graph.name, "targets": list(cfg.targets), "episodes": int(cfg.episodes)}
-    rows, pooled, tests = [], [], []
+    pooled, tests = [], []
     rng = np.random.default_rng(int(cfg.seed))
     for name in cfg.targets:
         target = Target.from_config(compose(config_name="eval", overrides=[f"robot={graph.name}", f"target={name}"]).target)
@@ -85,61 +84,15 @@ def main(cfg: DictConfig, out: Path) -> dict:
                     target_rows += evaluate(graph, one, makers[method], method, int(cfg.episodes),
                                             int(cfg.seed) * 1000 + k, cfg.nthread)
         report = write_report(target_rows, out / name, f"{graph.name} on {name}: adaptation", rng)
-        print(format_table(report["rows"]))
-        rows += target_rows
-        p, t = pooled_comparison(target_rows, rng)
-        pooled += p
-        tests += t
-        print(format_pooled(p, t))
+        pooled += [r for r in report["rows"] if r["pooled"]]
+        tests += report["pairwise"]
+        log.info("\n%s\n%s", format_table(report["rows"]), format_pairwise(report["pairwise"], method="adaptive"))
     result.update(pooled=pooled, tests=tests)
     result["calibration"] = _calibration(cfg, graph, run, out)
     result["latency"] = _latency(cfg, graph, run)
-    (out / "adaptation.md").write_text(format_pooled(pooled, tests) + "\n\n" + format_estimator(result) + "\n")
-    print(format_estimator(result))
+    (out / "adaptation.md").write_text(format_pairwise(tests, method="adaptive") + "\n\n" + format_estimator(result) + "\n")
+    log.info("\n%s", format_estimator(result))
     return result
-
-
-def pooled_comparison(rows: list[dict], rng: np.random.Generator) -> tuple[list[dict], list[dict]]:
-    """Per robot × target × method: success and return with intervals; adaptive vs dr / oracle tests."""
-    pooled, tests = [], []
-    groups: dict[tuple, list[dict]] = {}
-    for r in rows:
-        groups.setdefault((r["robot"], r["target"], r["method"]), []).append(r)
-    for (robot, target, method), g in groups.items():
-        s = sum(bool(r["success"]) for r in g)
-        ret = np.array([r["return"] for r in g], float)
-        pooled.append({"robot": robot, "target": target, "method": method, "episodes": len(g), "successes": s,
-                       "success_rate": s / len(g), "success_ci": list(wilson_interval(s, len(g))),
-                       "return": float(ret.mean()), "return_ci": list(bootstrap_mean_interval(ret, rng))})
-    for (robot, target, method), g in groups.items():
-        if method == "adaptive":
-            continue
-        a = groups.get((robot, target, "adaptive"))
-        if a is None:
-            continue
-        sa, sb = (sum(bool(r["success"]) for r in x) for x in (a, g))
-        ra, rb = (np.array([r["return"] for r in x], float) for x in (a, g))
-        tests.append({"robot": robot, "target": target, "a": "adaptive", "b": method,
-                      "success_a": sa / len(a), "success_b": sb / len(g), "success_diff_points": 100 * (sa / len(a) - sb / len(g)),
-                      "success_p": compare_rates(sa, len(a), sb, len(g)), "return_a": float(ra.mean()),
-                      "return_b": float(rb.mean()), "return_p": compare_means(ra, rb, rng)})
-    return pooled, tests
-
-
-def format_pooled(pooled: list[dict], tests: list[dict]) -> str:
-    lines = []
-    for key in dict.fromkeys((p["robot"], p["target"]) for p in pooled):
-        lines.append(f"{key[0]} / {key[1]}: pooled over members   success % [95% Wilson]   return s [95% bootstrap]")
-        for p in (p for p in pooled if (p["robot"], p["target"]) == key):
-            lo, hi = p["success_ci"]
-            rlo, rhi = p["return_ci"]
-            lines.append(f"  {p['method']:9s} {p['episodes']:4d} ep  {100 * p['success_rate']:5.1f}% [{100 * lo:.0f}–{100 * hi:.0f}]"
-                         f"   {p['return']:6.2f} [{rlo:.2f}–{rhi:.2f}]")
-        for t in (t for t in tests if (t["robot"], t["target"]) == key):
-            lines.append(f"  adaptive vs {t['b']:8s} success {100 * t['success_a']:.1f}% vs {100 * t['success_b']:.1f}% "
-                         f"({t['success_diff_points']:+.1f} points, Fisher p={t['success_p']:.3g})   return "
-                         f"{t['return_a']:.2f} vs {t['return_b']:.2f} (permutation p={t['return_p']:.3g})")
-    return "\n".join(lines)
 
 
 def format_estimator(result: dict) -> str:
