@@ -22,6 +22,10 @@ Semantics worth knowing:
     `fusestatic`, which merges them into their parent.
   * Robot geoms get contype 0 / conaffinity 1: they touch the ground (1 / 1) but not
     each other, since overlapping URDF collision shapes would push the links apart.
+  * The other collision geoms of a foot's link (the shank the foot is fixed to) collide
+    with nothing: MuJoCo collides a mesh by its convex hull, which around a foot reaches
+    the ground and stands the leg on its shin in every stance (Solo's and ANYmal's
+    shanks did); the foot is the leg's contact.
 """
 
 from __future__ import annotations
@@ -30,6 +34,7 @@ import logging
 import os
 import re
 import sys
+from collections.abc import Sequence
 from pathlib import Path
 
 import mujoco
@@ -331,12 +336,32 @@ def fit_foot_spheres(spec: mujoco.MjSpec, feet: list[mujoco.MjsGeom]) -> list[st
     return notes
 
 
-def filter_collisions(spec: mujoco.MjSpec) -> list[str]:
-    """Robot geoms collide with the ground, not with each other (contype 0, conaffinity 1)."""
+def filter_collisions(spec: mujoco.MjSpec, feet: Sequence[mujoco.MjsGeom] = ()) -> list[str]:
+    """Robot geoms collide with the ground, not with each other (contype 0, conaffinity 1);
+    a foot link's other geoms collide with nothing (module docstring)."""
     count = 0
+    foot_ids = {id(g) for g in feet}
+    shanks = {_joint_link(g.parent).name for g in feet}
+    off: list[str] = []
     for geom in spec.geoms:
-        if geom.parent.name != "world" and _is_collision(geom):
-            geom.contype, geom.conaffinity = 0, 1
-            count += 1
+        if geom.parent.name == "world" or not _is_collision(geom):
+            continue
+        if id(geom) not in foot_ids and _joint_link(geom.parent).name in shanks:
+            geom.contype, geom.conaffinity = 0, 0
+            off.append(geom.name or f"{geom.parent.name}[{_GEOM(geom.type).name.removeprefix('mjGEOM_').lower()}]")
+            continue
+        geom.contype, geom.conaffinity = 0, 1
+        count += 1
     logger.info("collision: %d robot geoms touch the ground but not each other", count)
-    return []
+    if not off:
+        return []
+    note = f"collision off for {len(off)} geoms on the feet's links (a shank's hull stands on the ground): {', '.join(off)}"
+    logger.info(note)
+    return [note]
+
+
+def _joint_link(body: mujoco.MjsBody) -> mujoco.MjsBody:
+    """The nearest body at or above body that has a joint (fixed links fuse into it)."""
+    while not body.joints and body.parent is not None and body.parent.name != "world":
+        body = body.parent
+    return body

@@ -125,7 +125,7 @@ def import_robot(
     notes += _set_base_joint(spec, base, floating)
     base.fuse = 0  # a fixed base would otherwise be fused into the world and lose its name
     notes += fixes.fit_foot_spheres(spec, foot_geoms)
-    notes += fixes.filter_collisions(spec)
+    notes += fixes.filter_collisions(spec, foot_geoms)
     for joint in spec.joints:  # graph.py gives ctrlrange only to joints limited == TRUE
         if (
             joint.type in (_HINGE, _SLIDE)

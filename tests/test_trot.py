@@ -5,7 +5,8 @@ import numpy as np
 import pytest
 
 from robots.graph import load_robot
-from transfer.controllers.trot import LEG_JOINTS, LEGS, TrotController, leg_fk, leg_ik
+from transfer.controllers.legs import leg_fk, leg_ik
+from transfer.controllers.trot import TrotController
 
 PHASE_III_SPEED_M_S = 0.072  # DARPA Learning Locomotion Phase III metric (SEEDS.md)
 
@@ -78,7 +79,7 @@ def test_trot_walks_forward_without_falling(robot):
 def test_ik_reaches_the_foot_target_in_mujoco(robot):
     graph, model = robot
     trot = TrotController(graph, model)
-    geo = trot.geometry
+    geo = trot.legs
     rng = np.random.default_rng(0)
     nominal = leg_fk(np.array([[0.0, 0.6, -1.2]] * 4), geo)
     targets = nominal + rng.uniform([-0.04, -0.02, -0.01], [0.04, 0.02, 0.04], (20, 4, 3))  # within reach
@@ -86,8 +87,8 @@ def test_ik_reaches_the_foot_target_in_mujoco(robot):
     np.testing.assert_allclose(leg_fk(q, geo), targets, atol=1e-9)
     # the truth: MuJoCo's kinematics of the IK angles, with the trunk at the origin
     data = mujoco.MjData(model)
-    adr = _joint_qpos(model, [f"{leg}_{j}" for leg in LEGS for j in LEG_JOINTS])
-    feet = [model.geom(f"{leg}_foot").id for leg in LEGS]
+    adr = _joint_qpos(model, [j for names in geo.joints for j in names])
+    feet = [model.geom(f).id for f in geo.names]
     for q_env, target in zip(q, targets, strict=True):
         data.qpos[:] = 0.0
         data.qpos[3] = 1.0

@@ -3,6 +3,7 @@
     to_dict(cfg.task)          # {} for None; a UserError for a non-mapping
     terrain_spec(cfg)          # None for flat ground
     parameter_set(cfg)         # the ParameterSet of set={addr: value}
+    instantiate(cfg.controller, graph=g, model=m)   # a target's UserError stays one line
 
 Library code receives configs from the apps (which compose them) and reads them here.
 """
@@ -46,3 +47,16 @@ def terrain_spec(cfg: DictConfig):
     if t is None or t.kind == "flat":
         return None
     return TerrainSpec(kind=t.kind, height_cm=float(t.height_cm), seed=int(t.seed))
+
+
+def instantiate(cfg: Any, **kwargs: Any) -> Any:
+    """hydra.utils.instantiate, with a UserError raised by the target itself kept one line."""
+    import hydra
+    from hydra.errors import InstantiationException
+
+    try:
+        return hydra.utils.instantiate(cfg, **kwargs)
+    except InstantiationException as err:
+        if isinstance(err.__cause__, UserError):
+            raise err.__cause__ from None
+        raise

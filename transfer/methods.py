@@ -24,6 +24,7 @@ from typing import Any
 from omegaconf import DictConfig, OmegaConf
 
 from robots.errors import UserError
+from transfer.config_nodes import instantiate
 
 log = logging.getLogger(__name__)
 
@@ -41,14 +42,12 @@ class Method:
     @staticmethod
     def from_controller_config(node: Mapping | DictConfig, name: str | None = None) -> Method:
         """A method from a controller config; its name defaults to the class's, less 'Controller' ('trot')."""
-        import hydra
-
         cfg = node if isinstance(node, DictConfig) else OmegaConf.create(dict(node))
         target = cfg.get("_target_")
         if not isinstance(target, str) or not target:
             raise UserError(f"method {name or '?'}: a controller config needs _target_ (module.Class or module.function)")
         label = name or target.rsplit(".", 1)[-1].removesuffix("Controller").lower()
-        return Method(label, lambda graph, model: hydra.utils.instantiate(cfg, graph=graph, model=model))
+        return Method(label, lambda graph, model: instantiate(cfg, graph=graph, model=model))
 
 
 def unique(methods: Iterable[Method]) -> list[Method]:

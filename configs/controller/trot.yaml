@@ -1,11 +1,13 @@
-# LittleDog trot of SEEDS.md (transfer/controllers/trot.py): diagonal pairs, feet on
-# half-ellipses, analytic leg IK, PD set-points at 100 Hz
+# The trot of transfer/controllers/trot.py for any legged robot: legs from the body graph,
+# feet on half-ellipses, closed-form leg IK, PD set-points. A size left null scales with
+# the leg: LittleDog's (15 cm legs) 2.5 cm stride and lift and 0.3 s cycle, times
+# leg / 15 cm (the cycle times its square root).
 _target_: transfer.controllers.trot.TrotController
 gait:
   _target_: transfer.controllers.trot.TrotGait
-  period_s: 0.3          # gait cycle [s]
-  step_length_m: 0.025   # stride of each foot [m]
-  step_height_m: 0.025   # swing lift [m]
+  period_s: null         # gait cycle [s]
+  step_length_m: null    # stride of each foot [m]
+  step_height_m: null    # swing lift [m]
   duty: 0.5              # stance fraction of the cycle
   ramp_s: 0.6            # stride ramps up from standing [s]
   level_gain: 1.0        # roll/pitch levelling of foot heights

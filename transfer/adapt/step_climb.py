@@ -36,12 +36,14 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-from transfer.controllers.trot import LEG_JOINTS, LEGS, LegGeometry, leg_ik
+from transfer.controllers.legs import Legs, leg_ik
 from transfer.terrain import flat_floor
 
 FEATURES = ("margin_m", "margin_rate_m_s", "tilt_rad", "tilt_rate_rad_s", "constant")
 # lifted leg -> (the two feet of the edge it would tip over, the foot inside the triangle)
 EDGE = {"FL": ("FR", "HL", "HR"), "FR": ("FL", "HR", "HL")}
+LEGS = ("FL", "FR", "HL", "HR")
+"""LittleDog's legs, in the order of its robot.yaml feet (`<leg>_foot`)."""
 Policy = Callable[[np.ndarray], float]
 """φ (5,) -> u, the desired trunk shift [m] along the triangle's inward normal."""
 
@@ -83,7 +85,7 @@ class StepClimb:
     def world(self, graph) -> mujoco.MjModel:
         """graph's robot on a flat floor with a box step ahead of its front feet."""
         model = graph.compile()
-        front_x = float(LegGeometry.from_model(model, graph.meta.base_body).hip_pos[:2, 0].max())
+        front_x = float(Legs.from_model(graph, model).hip_pos[:2, 0].max())
         edge = front_x + self.step_gap_m
 
         def ground(spec: mujoco.MjSpec, name: str) -> float:
@@ -120,7 +122,7 @@ class StepClimb:
         return run_trial(self, sim, policy)
 
 
-def leg_targets(model: mujoco.MjModel, geo: LegGeometry, anchors: np.ndarray, trunk_pos: np.ndarray,
+def leg_targets(model: mujoco.MjModel, geo: Legs, anchors: np.ndarray, trunk_pos: np.ndarray,
                 yaw: float) -> np.ndarray:
     """Joint set-points (4, 3) putting the feet at world anchors (4, 3) for a level trunk at trunk_pos."""
     c, s = np.cos(yaw), np.sin(yaw)
@@ -128,7 +130,3 @@ def leg_targets(model: mujoco.MjModel, geo: LegGeometry, anchors: np.ndarray, tr
     local = (anchors - trunk_pos) @ rot_t.T - geo.hip_pos
     return leg_ik(local, geo)
 
-
-def actuator_columns(model: mujoco.MjModel) -> np.ndarray:
-    names = [model.actuator(i).name for i in range(model.nu)]
-    return np.array([names.index(f"{leg}_{j}") for leg in LEGS for j in LEG_JOINTS])

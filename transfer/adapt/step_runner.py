@@ -16,8 +16,8 @@ from __future__ import annotations
 import numpy as np
 
 from robots.graph import NOMINAL_KEY
-from transfer.adapt.step_climb import EDGE, LEGS, StepClimb, Trial, actuator_columns, leg_targets
-from transfer.controllers.trot import LegGeometry
+from transfer.adapt.step_climb import EDGE, LEGS, StepClimb, Trial, leg_targets
+from transfer.controllers.legs import Legs, actuator_columns
 
 
 def _lift_path(start: np.ndarray, land: np.ndarray, top_z: float, tau: float) -> np.ndarray:
@@ -34,8 +34,8 @@ def _lift_path(start: np.ndarray, land: np.ndarray, top_z: float, tau: float) ->
 def run_trial(climb: StepClimb, sim, policy) -> Trial:
     model = sim.model
     base = sim.graph.meta.base_body
-    geo = LegGeometry.from_model(model, base)
-    cols = actuator_columns(model)
+    geo = Legs.from_model(sim.graph, model)
+    cols = actuator_columns(model, geo).reshape(-1)
     body = model.body(base).id
     feet = [model.geom(f"{leg}_foot").id for leg in LEGS]
     radius = float(model.geom_size[feet[0], 0])

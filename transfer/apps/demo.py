@@ -28,13 +28,13 @@ import json
 import logging
 from pathlib import Path
 
-import hydra
 import numpy as np
 from omegaconf import DictConfig, OmegaConf
 
 from policies.deploy import from_run
 from robots.graph import load_robot
 from transfer.apps.common import hydra_app
+from transfer.config_nodes import instantiate
 from transfer.episodes import measured_mean, run_episode, summarize
 from transfer.evaluate import evaluate
 from transfer.methods import Method
@@ -53,7 +53,7 @@ def main(cfg: DictConfig, out: Path) -> dict:
     boards = [TerrainSpec(kind=k, height_cm=0.0 if k == "flat" else float(cfg.height_cm), seed=int(cfg.seed))
               for k in cfg.boards]
     sim = Sim(graph, num_envs=len(boards), terrain=boards, nthread=cfg.nthread, seed=int(cfg.seed))
-    controller = hydra.utils.instantiate(cfg.controller, graph=graph, model=sim.model)
+    controller = instantiate(cfg.controller, graph=graph, model=sim.model)
     log.info("trotting over %d boards for %.0f s", len(boards), cfg.duration_s)
     ep = run_episode(sim, controller, float(cfg.duration_s))
     m = summarize(ep, sim.ground_height(ep.base_pos[..., 0], ep.base_pos[..., 1]))

@@ -35,12 +35,12 @@ import logging
 import time
 from pathlib import Path
 
-import hydra
 import numpy as np
 from omegaconf import DictConfig, OmegaConf
 
 from robots.errors import UserError, did_you_mean
 from transfer.apps.common import hydra_app
+from transfer.config_nodes import instantiate
 from transfer.excitation import fixed_base
 from transfer.logs import LogWriter
 from transfer.recorder import columns, episode_meta, label, record, with_touch_sensors
@@ -80,7 +80,7 @@ def main(cfg: DictConfig, out: Path) -> dict:
                       reset_hooks=[perturb_initial_state(target.perturbation)])
             if member.values:
                 sim.apply(member.pset)
-            controller = _instantiate(cfg.controller, graph=variant, model=sim.model)
+            controller = instantiate(cfg.controller, graph=variant, model=sim.model)
             recording = {"member": member.name, "sim_seed": seed * 1000 + k, "noise": noise, "base": base,
                          "controller": OmegaConf.to_container(cfg.controller, resolve=True),
                          "actuators": member.actuators, "perturbation": dataclasses.asdict(target.perturbation),
@@ -109,14 +109,3 @@ def _members(target: Target, name: str | None) -> list[tuple[int, Member]]:
                         f"members: {', '.join(names)}")
     return [members[names.index(str(name))]]
 
-
-def _instantiate(cfg: DictConfig, **kwargs):
-    """hydra.utils.instantiate, with a UserError of the target's own kept one line."""
-    from hydra.errors import InstantiationException
-
-    try:
-        return hydra.utils.instantiate(cfg, **kwargs)
-    except InstantiationException as err:
-        if isinstance(err.__cause__, UserError):
-            raise err.__cause__ from None
-        raise

@@ -12,13 +12,12 @@ from __future__ import annotations
 import logging
 from pathlib import Path
 
-import hydra
 import numpy as np
 from omegaconf import DictConfig
 
 from robots.graph import load_robot
 from transfer.apps.common import hydra_app
-from transfer.config_nodes import parameter_set, terrain_spec
+from transfer.config_nodes import instantiate, parameter_set, terrain_spec
 from transfer.episodes import measured_mean, run_episode, summarize
 from transfer.plots import plot_trajectory
 from transfer.sim import Sim
@@ -34,7 +33,7 @@ def main(cfg: DictConfig, out: Path) -> dict:
     pset = parameter_set(cfg)
     if pset:
         sim.apply(pset)
-    controller = hydra.utils.instantiate(cfg.controller, graph=graph, model=sim.model)
+    controller = instantiate(cfg.controller, graph=graph, model=sim.model)
     ep = run_episode(sim, controller, float(cfg.duration_s))
     ground = sim.ground_height(ep.base_pos[..., 0], ep.base_pos[..., 1])
     m = summarize(ep, ground)

@@ -1,14 +1,17 @@
-"""The LittleDog trot: diagonal leg pairs, feet on half-ellipses, analytic leg IK, PD only.
+"""A trot for any legged robot of the body graph: feet on half-ellipses, closed-form leg IK, PD only.
 
     graph = load_robot("littledog")
     model = graph.compile()
     data = mujoco.MjData(model); mujoco.mj_resetDataKeyframe(model, data, model.key("nominal").id)
-    trot = TrotController(graph, model, TrotGait(step_length_m=0.025))
+    trot = TrotController(graph, model, TrotGait())       # sizes scaled to the robot's legs
     data.ctrl[:] = trot(np.array([data.time]), data.qpos[None], data.qvel[None])[0]
     # ... then 5 mj_step calls (100 Hz set-points, PD servos at 500 Hz inside MuJoCo)
 
-Semantics. Each leg follows a foot path in its hip frame (origin at the hip abduction
-joint, axes of the trunk): the diagonal pairs FL+HR and FR+HL are half a period apart.
+Semantics. The legs are those of robot.yaml's feet (`transfer.controllers.legs`: chains
+from the base, hips, lengths and nominal pose read from the graph). Each leg follows a
+foot path in its hip frame (origin at the hip abduction joint, axes of the base); the
+legs' cycle offsets are `Legs.phase`: four legs trot in diagonal pairs (FL+HR, FR+HL half
+a period apart), two alternate, six walk a tripod.
 In stance (the first `duty` of a leg's cycle) the foot slides backward on a straight line
 from +L/2 to -L/2 at `stance_height_m` below the hip; in swing it returns forward on the
 upper half of an ellipse of half-axes L/2 and `step_height_m`. An analytic 3-joint IK
@@ -22,10 +25,11 @@ ramps up from zero over `ramp_s`, so the first call from the standing pose is sm
 Vectorized: every argument has a leading env axis and all maths is numpy broadcasting, so
 one call serves many environments; the controller holds no state (time comes in).
 
-Geometry comes from the compiled model by name: `<leg>_hip` (a child of the base body)
-at the abduction joint, `<leg>_thigh` at the flexion joint, `<leg>_shin` at the knee and
-the foot geom `<leg>_foot`; the links must be straight along -z at zero angles (checked:
-ValueError otherwise). Actuators are matched to joints by name.
+Sizes scale with the leg (`TrotGait.scaled`): a size left None is LittleDog's (15 cm
+legs: 2.5 cm stride and lift, 0.3 s cycle) times leg length / 15 cm, the cycle times the
+square root of that ratio (the same Froude number), so LittleDog's numbers are its own
+and a 43 cm Go1 leg steps 7.1 cm at 0.51 s. Actuators are matched to the leg joints
+through the model's transmissions; actuators on no leg hold their nominal set-point.
 
 Limits: a foot target out of reach gives the nearest stretched leg (clipped cosines, no
 NaN); the heading term saturates at a yaw error of 0.3 rad; the trot is blind (no terrain
@@ -41,29 +45,28 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-from robots.graph import BodyGraph
+from robots.graph import NOMINAL_KEY, BodyGraph
+from transfer.controllers.legs import LegError, Legs, actuator_columns, leg_fk, leg_ik
 
 logger = logging.getLogger(__name__)
 
-LEGS = ("FL", "FR", "HL", "HR")
-PHASE_OFFSET = {"FL": 0.0, "HR": 0.0, "FR": 0.5, "HL": 0.5}
-"""Cycle offset of each leg [cycles]: the diagonal pairs are half a period apart."""
-LEG_JOINTS = ("hip_abd", "hip_flex", "knee")
+REFERENCE_LEG_M = 0.15
+"""LittleDog's thigh plus shin: the leg length the unscaled sizes are for [m]."""
 
 
 @dataclass(frozen=True)
 class TrotGait:
     """Trot parameters; lengths in the hip frame."""
 
-    period_s: float = 0.3
-    """Duration of one full cycle of a leg [s]."""
-    step_length_m: float = 0.025
-    """Fore-aft length L of the foot path [m]; no-slip speed L / (duty · period).
+    period_s: float | None = None
+    """Duration of one full cycle of a leg [s]; None: 0.3 s · sqrt(leg / 15 cm)."""
+    step_length_m: float | None = None
+    """Fore-aft length L of the foot path [m]; no-slip speed L / (duty · period); None: 2.5 cm · leg / 15 cm.
 
     LittleDog's default walks at about 0.65 of its no-slip 0.167 m/s (10.7 cm/s on flat
     ground): the stance legs lag their set-points under the body's weight."""
-    step_height_m: float = 0.025
-    """Peak foot lift of the swing half-ellipse [m]."""
+    step_height_m: float | None = None
+    """Peak foot lift of the swing half-ellipse [m]; None: 2.5 cm · leg / 15 cm."""
     stance_height_m: float | None = None
     """Hip-to-foot-centre height in stance [m]; None: that of robot.yaml's nominal pose."""
     duty: float = 0.5
@@ -75,70 +78,15 @@ class TrotGait:
     heading_gain: float = 3.0
     """Relative stride difference left/right per radian of yaw error [1/rad]."""
 
-
-@dataclass(frozen=True)
-class LegGeometry:
-    """Kinematics of the legs, stacked over LEGS: arrays of shape (4, 3) or (4,) [m]."""
-
-    hip_pos: np.ndarray
-    """Abduction joint in the base frame."""
-    thigh_offset: np.ndarray
-    """Flexion joint in the hip (abduction) frame."""
-    thigh_length: np.ndarray
-    shin_length: np.ndarray
-    """Knee to foot-geom centre."""
-
-    @classmethod
-    def from_model(cls, model: mujoco.MjModel, base_body: str) -> LegGeometry:
-        """Read the geometry by body and geom name; ValueError if the legs are not straight."""
-        hip, thigh, l1, l2 = [], [], [], []
-        base_id = model.body(base_body).id
-        for leg in LEGS:
-            if model.body_parentid[model.body(f"{leg}_hip").id] != base_id:
-                raise ValueError(f"body {leg}_hip must be a child of the base body {base_body!r}")
-            knee = model.body(f"{leg}_shin").pos
-            foot = model.geom(f"{leg}_foot").pos
-            for name, vec in ((f"{leg}_shin", knee), (f"{leg}_foot", foot)):
-                if np.abs(vec[:2]).max() > 1e-9 or vec[2] >= 0:
-                    raise ValueError(f"{name} must sit straight below its joint (pos={vec})")
-            hip.append(model.body(f"{leg}_hip").pos)
-            thigh.append(model.body(f"{leg}_thigh").pos)
-            l1.append(-knee[2])
-            l2.append(-foot[2])
-        return cls(np.array(hip), np.array(thigh), np.array(l1), np.array(l2))
-
-
-def leg_fk(q: np.ndarray, geo: LegGeometry) -> np.ndarray:
-    """Foot-centre positions in the hip frames [m], (..., 4, 3), of joint angles (..., 4, 3)."""
-    q1, q2, q3 = q[..., 0], q[..., 1], q[..., 2]
-    o = geo.thigh_offset
-    # rotations about y map (0, 0, -l) to (-l sin q, 0, -l cos q)
-    fx = o[:, 0] - geo.thigh_length * np.sin(q2) - geo.shin_length * np.sin(q2 + q3)
-    fz = o[:, 2] - geo.thigh_length * np.cos(q2) - geo.shin_length * np.cos(q2 + q3)
-    fy = np.broadcast_to(o[:, 1], fx.shape)
-    c, s = np.cos(q1), np.sin(q1)
-    return np.stack([fx, c * fy - s * fz, s * fy + c * fz], axis=-1)
-
-
-def leg_ik(p: np.ndarray, geo: LegGeometry) -> np.ndarray:
-    """Joint angles (abd, flex, knee) [rad], (..., 4, 3), putting the feet at p (..., 4, 3).
-
-    Knee-behind-hip branch (knee <= 0). Out-of-reach targets give the nearest
-    stretched leg (the cosines are clipped), never NaN.
-    """
-    x, y, z = p[..., 0], p[..., 1], p[..., 2]
-    o = geo.thigh_offset
-    # abduction: the rotated foot must lie in the leg plane, y' = c y + s z = o_y
-    r = np.maximum(np.hypot(y, z), 1e-9)
-    q1 = np.arctan2(z, y) + np.arccos(np.clip(o[:, 1] / r, -1.0, 1.0))
-    c, s = np.cos(q1), np.sin(q1)
-    px = x - o[:, 0]
-    pz = -s * y + c * z - o[:, 2]
-    l1, l2 = geo.thigh_length, geo.shin_length
-    cos_knee = (px**2 + pz**2 - l1**2 - l2**2) / (2 * l1 * l2)
-    q3 = -np.arccos(np.clip(cos_knee, -1.0, 1.0))
-    q2 = np.arctan2(-px, -pz) - np.arctan2(l2 * np.sin(q3), l1 + l2 * np.cos(q3))
-    return np.stack([q1, q2, q3], axis=-1)
+    def scaled(self, leg_length_m: float) -> TrotGait:
+        """The gait with every size left None filled in for a leg of leg_length_m (module docstring)."""
+        ratio = leg_length_m / REFERENCE_LEG_M
+        return dataclasses.replace(
+            self,
+            period_s=0.3 * float(np.sqrt(ratio)) if self.period_s is None else self.period_s,
+            step_length_m=0.025 * ratio if self.step_length_m is None else self.step_length_m,
+            step_height_m=0.025 * ratio if self.step_height_m is None else self.step_height_m,
+        )
 
 
 class TrotController:
@@ -159,42 +107,41 @@ class TrotController:
         gait: TrotGait = TrotGait(),
         speed_m_s: float | None = None,
     ):
-        if speed_m_s is not None:
-            gait = dataclasses.replace(gait, step_length_m=speed_m_s * gait.duty * gait.period_s)
-        if not 0.0 < gait.duty < 1.0 or gait.period_s <= 0:
-            raise ValueError(f"need 0 < duty < 1 and period_s > 0, got {gait}")
-        self.gait = gait
-        self.nu = model.nu
         base = graph.meta.base_body or model.body(1).name
-        self.geometry = LegGeometry.from_model(model, base)
         root = next(
             (j for j in range(model.njnt) if model.jnt_type[j] == mujoco.mjtJoint.mjJNT_FREE),
             None,
         )
         if root is None or model.jnt_bodyid[root] != model.body(base).id:
-            raise ValueError(f"the trot needs a free joint on the base body {base!r}")
+            raise LegError(f"the trot needs a free joint on the base body {base!r} of {graph.name} "
+                           f"(robot.yaml: floating_base: true)")
+        self.legs = Legs.from_model(graph, model)
+        gait = gait.scaled(self.legs.leg_length_m)
+        assert gait.period_s is not None and gait.step_length_m is not None and gait.step_height_m is not None
+        self.period_s: float = gait.period_s
+        if speed_m_s is not None:
+            gait = dataclasses.replace(gait, step_length_m=speed_m_s * gait.duty * self.period_s)
+        """The cycle of the resolved gait [s]."""
+        if not 0.0 < gait.duty < 1.0 or self.period_s <= 0:
+            raise ValueError(f"need 0 < duty < 1 and period_s > 0, got {gait}")
+        self.gait = gait
+        self.nu = model.nu
         self._quat_adr = int(model.jnt_qposadr[root]) + 3
-        names = [model.actuator(i).name for i in range(model.nu)]
-        wanted = [f"{leg}_{j}" for leg in LEGS for j in LEG_JOINTS]
-        missing = sorted(set(wanted) - set(names))
-        if missing or len(names) != len(wanted):
-            raise ValueError(
-                f"the trot drives exactly the actuators {wanted}; model has {names}"
-                + (f" (missing {missing})" if missing else "")
-            )
-        self._columns = np.array([names.index(n) for n in wanted])  # (12,) leg-major
-        self._phase = np.array([PHASE_OFFSET[leg] for leg in LEGS])
-        self._left = np.array([1.0 if leg.endswith("L") else -1.0 for leg in LEGS])  # +1 left side
+        self._columns = actuator_columns(model, self.legs).reshape(-1)  # (3 n,) leg-major
+        self._hold = model.key(NOMINAL_KEY).ctrl.copy()
+        self._phase = self.legs.phase
+        self._left = self.legs.left  # +1 left side
         # the path is centred on the nominal pose's feet (LittleDog: under the hips)
-        q0 = np.array([[graph.meta.nominal_angle(f"{leg}_{j}") for j in LEG_JOINTS] for leg in LEGS])
-        self._foot0 = leg_fk(q0, self.geometry)
+        q0 = np.array([[graph.meta.nominal_angle(j) for j in names] for names in self.legs.joints])
+        self._foot0 = leg_fk(q0, self.legs)
         if gait.stance_height_m is not None:
             self._foot0[:, 2] = -gait.stance_height_m
-        logger.debug("trot %s, legs %s", gait, self.geometry)
+        logger.debug("trot %s, legs %s", gait, self.legs)
 
     def foot_targets(self, time_s: np.ndarray, qpos: np.ndarray, stride_scale: np.ndarray | None = None) -> np.ndarray:
-        """Foot-centre targets in the hip frames [m], (nenv, 4, 3); stride_scale (nenv,) scales L."""
+        """Foot-centre targets in the hip frames [m], (nenv, n, 3); stride_scale (nenv,) scales L."""
         g = self.gait
+        assert g.step_length_m is not None and g.period_s is not None and g.step_height_m is not None
         w, x, y, z = np.moveaxis(qpos[:, self._quat_adr : self._quat_adr + 4], -1, 0)
         yaw = np.arctan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
         ramp = np.clip(time_s / g.ramp_s, 0.0, 1.0) if g.ramp_s > 0 else np.ones_like(time_s)
@@ -203,7 +150,7 @@ class TrotController:
             g.step_length_m
             * ramp[:, None]
             * (1.0 + g.heading_gain * np.clip(yaw, -0.3, 0.3)[:, None] * self._left)
-        )  # (nenv, 4)
+        )  # (nenv, n)
         if stride_scale is not None:
             stride = stride * np.asarray(stride_scale)[:, None]
         phase = np.mod(time_s[:, None] / g.period_s + self._phase, 1.0)
@@ -215,9 +162,9 @@ class TrotController:
         # hip height error in the world from roll and pitch: third row of R(quat)
         r20, r21 = 2 * (x * z - w * y), 2 * (y * z + w * x)
         r22 = 1 - 2 * (x * x + y * y)
-        hips = self.geometry.hip_pos
+        hips = self.legs.hip_pos
         dz = r20[:, None] * hips[:, 0] + r21[:, None] * hips[:, 1] + (r22[:, None] - 1) * hips[:, 2]
-        targets = np.broadcast_to(self._foot0, (len(time_s), 4, 3)).copy()
+        targets = np.broadcast_to(self._foot0, (len(time_s), *self._foot0.shape)).copy()
         targets[..., 0] += fore
         targets[..., 2] += lift + g.level_gain * dz
         return targets
@@ -234,7 +181,7 @@ class TrotController:
         if qpos.ndim != 2:
             raise ValueError(f"qpos must be (nenv, nq), got shape {qpos.shape}")
         time_s = np.broadcast_to(np.asarray(time_s, dtype=float), qpos.shape[:1])
-        q = leg_ik(self.foot_targets(time_s, qpos, stride_scale), self.geometry)  # (nenv, 4, 3)
-        ctrl = np.empty((qpos.shape[0], self.nu))
+        q = leg_ik(self.foot_targets(time_s, qpos, stride_scale), self.legs)  # (nenv, n, 3)
+        ctrl = np.repeat(self._hold[None], qpos.shape[0], axis=0)
         ctrl[:, self._columns] = q.reshape(len(qpos), -1)
         return ctrl

@@ -1,6 +1,6 @@
 """A trot as the policy's prior: the policy learns residuals on a trajectory generator.
 
-    prior = TrotPrior.build(graph, model)           # None for robots without LittleDog's legs
+    prior = TrotPrior.build(graph, model)           # LegError (one line) for legs the trot cannot drive
     ctrl = prior.ctrl(time_s, qpos, command) + action_scale * action
     obs_extra = prior.phase_obs(time_s)             # sin, cos of the gait phase
 
@@ -28,19 +28,17 @@ class TrotPrior:
     nominal_speed_m_s: float  # the speed the unscaled stride gives (measured: 0.65 of no-slip)
 
     @staticmethod
-    def build(graph, model, gait: TrotGait | None = None) -> TrotPrior | None:
-        gait = dataclasses.replace(gait or TrotGait(), heading_gain=0.0, ramp_s=0.0)
-        try:
-            trot = TrotController(graph, model, gait)
-        except (ValueError, KeyError):
-            return None
-        no_slip = gait.step_length_m / (gait.duty * gait.period_s)
-        return TrotPrior(trot, 0.65 * no_slip)
+    def build(graph, model, gait: TrotGait | None = None) -> TrotPrior:
+        """The trot of graph's legs (sizes scaled to them); LegError if it has none the trot can drive."""
+        trot = TrotController(graph, model, dataclasses.replace(gait or TrotGait(), heading_gain=0.0, ramp_s=0.0))
+        g = trot.gait
+        assert g.step_length_m is not None and g.period_s is not None
+        return TrotPrior(trot, 0.65 * g.step_length_m / (g.duty * g.period_s))
 
     def ctrl(self, time_s: np.ndarray, qpos: np.ndarray, command: np.ndarray) -> np.ndarray:
         scale = np.clip(command[:, 0] / self.nominal_speed_m_s, 0.0, 2.0)
         return self.trot(time_s, qpos, np.zeros(0), stride_scale=scale)
 
     def phase_obs(self, time_s: np.ndarray) -> np.ndarray:
-        phase = 2 * np.pi * np.asarray(time_s) / self.trot.gait.period_s
+        phase = 2 * np.pi * np.asarray(time_s) / self.trot.period_s
         return np.stack([np.sin(phase), np.cos(phase)], axis=1)

@@ -98,15 +98,14 @@ class WalkTask:
         """The gait prior of this task for the robot, or None."""
         if self.gait_prior == "none":
             return None
+        from robots.errors import UserError
+        from transfer.controllers.legs import LegError
         from transfer.tasks.gait_prior import TrotPrior
 
-        prior = TrotPrior.build(graph, model)
-        if prior is None:
-            from robots.errors import UserError
-
-            raise UserError(f"task.gait_prior=trot needs LittleDog-like legs, which {graph.name} lacks; "
-                            "train with task.gait_prior=none")
-        return prior
+        try:
+            return TrotPrior.build(graph, model)
+        except LegError as err:
+            raise UserError(f"task.gait_prior=trot: {err}; or train with task.gait_prior=none") from None
 
     def sample_commands(self, rng: np.random.Generator, n: int) -> np.ndarray:
         """(n, 2) commands: vx and a yaw rate, or a target heading if heading_gain > 0."""
