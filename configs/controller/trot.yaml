@@ -1,7 +1,7 @@
 # The trot of transfer/controllers/trot.py for any legged robot: legs from the body graph,
-# feet on half-ellipses, closed-form leg IK, PD set-points. A size left null scales with
-# the leg: LittleDog's (15 cm legs) 2.5 cm stride and lift and 0.3 s cycle, times
-# leg / 15 cm (the cycle times its square root).
+# feet on half-ellipses, closed-form leg IK, PD set-points, strides fed back on forward
+# speed. A size left null scales with the leg: LittleDog's (15 cm legs) 2.5 cm stride and
+# lift and 0.3 s cycle, times leg / 15 cm (the cycle times its square root).
 _target_: transfer.controllers.trot.TrotController
 gait:
   _target_: transfer.controllers.trot.TrotGait
@@ -12,3 +12,4 @@ gait:
   ramp_s: 0.6            # stride ramps up from standing [s]
   level_gain: 1.0        # roll/pitch levelling of foot heights
   heading_gain: 3.0      # yaw correction by differential stride
+  speed_gain: 1.0        # stride feedback on forward speed (0: open loop)

@@ -52,6 +52,8 @@ logger = logging.getLogger(__name__)
 
 REFERENCE_LEG_M = 0.15
 """LittleDog's thigh plus shin: the leg length the unscaled sizes are for [m]."""
+WALK_FRACTION = 0.65
+"""Forward speed of LittleDog's open-loop trot over its no-slip speed (10.7 of 16.7 cm/s, flat ground)."""
 
 
 @dataclass(frozen=True)
@@ -77,6 +79,9 @@ class TrotGait:
     """Fraction of the hips' height error from roll/pitch added to the foot heights [-]."""
     heading_gain: float = 3.0
     """Relative stride difference left/right per radian of yaw error [1/rad]."""
+    speed_gain: float = 0.0
+    """Stride feedback on forward speed [-]: strides scale by 1 + gain · (v* − v) / v*, within [0, 2],
+    v* = `WALK_FRACTION` of the no-slip speed. 0: open loop (LittleDog's baseline)."""
 
     def scaled(self, leg_length_m: float) -> TrotGait:
         """The gait with every size left None filled in for a leg of leg_length_m (module docstring)."""
@@ -127,6 +132,9 @@ class TrotController:
         self.gait = gait
         self.nu = model.nu
         self._quat_adr = int(model.jnt_qposadr[root]) + 3
+        self._vel_adr = int(model.jnt_dofadr[root])
+        self.walk_speed_m_s = WALK_FRACTION * gait.step_length_m / (gait.duty * self.period_s)
+        """The speed the stride is for [m/s]: what speed feedback aims at."""
         self._columns = actuator_columns(model, self.legs).reshape(-1)  # (3 n,) leg-major
         self._hold = model.key(NOMINAL_KEY).ctrl.copy()
         self._phase = self.legs.phase
@@ -174,13 +182,19 @@ class TrotController:
         """(nenv,), (nenv, nq), (nenv, nv) -> (nenv, nu) joint position set-points [rad].
 
         time_s is the time since the gait started [s] (a scalar broadcasts); qvel is
-        not used (it completes the controller signature); stride_scale (nenv,) scales
+        read only by speed feedback (`TrotGait.speed_gain`); stride_scale (nenv,) scales
         each environment's stride (0: trot in place).
         """
         qpos = np.asarray(qpos, dtype=float)
         if qpos.ndim != 2:
             raise ValueError(f"qpos must be (nenv, nq), got shape {qpos.shape}")
         time_s = np.broadcast_to(np.asarray(time_s, dtype=float), qpos.shape[:1])
+        if self.gait.speed_gain > 0 and self.walk_speed_m_s > 0:
+            w, x, y, z = np.moveaxis(qpos[:, self._quat_adr : self._quat_adr + 4], -1, 0)
+            yaw = np.arctan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
+            v = np.cos(yaw) * qvel[:, self._vel_adr] + np.sin(yaw) * qvel[:, self._vel_adr + 1]
+            feedback = np.clip(1.0 + self.gait.speed_gain * (1.0 - v / self.walk_speed_m_s), 0.0, 2.0)
+            stride_scale = feedback if stride_scale is None else feedback * np.asarray(stride_scale)
         q = leg_ik(self.foot_targets(time_s, qpos, stride_scale), self.legs)  # (nenv, n, 3)
         ctrl = np.repeat(self._hold[None], qpos.shape[0], axis=0)
         ctrl[:, self._columns] = q.reshape(len(qpos), -1)
