@@ -2,7 +2,7 @@
 defaults:
   - robot: littledog
   - task: walk
-  - dr: littledog
+  - dr: ${robot}           # dr/<robot>.yaml; generated from dr/littledog.yaml for a robot without one
   - terrain: flat
   - policy: ppo
   - adapt: null            # adapt=rma: privileged teacher + adaptation module (configs/adapt/)

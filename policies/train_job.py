@@ -28,13 +28,14 @@ from robots.graph import load_robot
 from transfer.config_nodes import terrain_spec, to_dict
 from transfer.dr import build_dr
 from transfer.env import LocomotionEnv
+from transfer.scale import RobotScale
 
 log = logging.getLogger(__name__)
 
 
 def build_env(cfg: DictConfig, graph, seed: int) -> LocomotionEnv:
     task = hydra.utils.instantiate(cfg.task)
-    dr = build_dr(cfg.dr)
+    dr = build_dr(cfg.dr, scale=RobotScale.of(graph))
     terrain = terrain_spec(cfg)
     boards = None
     boards_term = dr.terrain()

@@ -181,11 +181,27 @@ def import_robot(
     # the robot's baseline controller (controller: ${robot} in the apps' defaults)
     controller = dest_root / "configs" / "controller" / f"{name}.yaml"
     controller.parent.mkdir(parents=True, exist_ok=True)
-    controller.write_text(f"# baseline of {name}: hold the nominal pose\ndefaults:\n  - stand\n")
+    controller.write_text(_baseline(name, dest_root / name / "robot.yaml"))
     logger.info(
         "imported %s as %s into %s (%d changes noted in robot.yaml)", source, name, target, len(notes)
     )
     return target
+
+
+def _baseline(name: str, robot_yaml: Path) -> str:
+    """The baseline controller config: the trot where the legs are ones it can drive, else standing still."""
+    from robots.graph import load_robot
+    from robots.legs import LegError, Legs
+
+    graph = load_robot(robot_yaml)
+    try:
+        if not graph.meta.floating_base:
+            raise LegError("a fixed base")
+        Legs.from_model(graph, graph.compile()).phase  # noqa: B018 (the legs must pair up left/right)
+    except LegError as err:
+        logger.info("baseline of %s: stand (no trot: %s)", name, err)
+        return f"# baseline of {name}: hold the nominal pose (the trot cannot drive it: {err})\ndefaults:\n  - stand\n"
+    return f"# baseline of {name}: the trot, its legs read from the body graph\ndefaults:\n  - trot\n"
 
 
 def _read_source(source: Path) -> tuple[str, dict[str, float]]:

@@ -39,17 +39,26 @@ class AttrKind:
     lower: float | None = None  # values below it (at it, if strict) are not physical; None: no bound
     strict: bool = False
     fittable: bool = False  # a scalar that `s2r sysid` can fit by trajectory matching
+    dims: tuple[int, int] = (0, 0)
+    """(mass, length) exponents of its unit, time left out: how an absolute amount of it scales to a
+    robot of another size (`transfer.scale`); torques are mass · length, a delay (0, 0)."""
 
 
 _NONNEG = AttrKind(0.0)
 _FIT = AttrKind(0.0, fittable=True)
+_TORQUE = AttrKind(0.0, fittable=True, dims=(1, 1))  # N·m, N·m/rad, N·m·s/rad
 KINDS: dict[str, dict[str, AttrKind]] = {
-    "body": {"mass": _FIT, "com": AttrKind(), "inertia": _NONNEG},
-    "joint": {"damping": _FIT, "frictionloss": _FIT, "armature": _FIT, "range": AttrKind()},
-    "geom": {"friction": _FIT, "torsional_friction": _FIT, "rolling_friction": _FIT, "solref": AttrKind(),
+    "body": {"mass": AttrKind(0.0, fittable=True, dims=(1, 0)), "com": AttrKind(dims=(0, 1)),
+             "inertia": AttrKind(0.0, dims=(1, 2))},
+    "joint": {"damping": _TORQUE, "frictionloss": _TORQUE, "armature": AttrKind(0.0, fittable=True, dims=(1, 2)),
+              "range": AttrKind()},
+    "geom": {"friction": _FIT, "torsional_friction": AttrKind(0.0, fittable=True, dims=(0, 1)),
+             "rolling_friction": AttrKind(0.0, fittable=True, dims=(0, 1)), "solref": AttrKind(),
              "solimp": AttrKind()},
-    "actuator": {"kp": _FIT, "kd": _FIT, "torque_limit": _FIT, "delay": _FIT, "gear": AttrKind(fittable=True)},
-    "terrain": {"friction": _FIT, "stiffness": _FIT, "damping": _FIT},
+    "actuator": {"kp": _TORQUE, "kd": _TORQUE, "torque_limit": _TORQUE, "delay": _FIT,
+                 "gear": AttrKind(fittable=True)},
+    "terrain": {"friction": _FIT, "stiffness": AttrKind(0.0, fittable=True, dims=(1, 0)),
+                "damping": AttrKind(0.0, fittable=True, dims=(1, 0))},
     "option": {"gravity": AttrKind(), "timestep": AttrKind(0.0, strict=True)},
 }
 """The one table of Param kinds: every attribute an address may name, its bounds and whether sysid

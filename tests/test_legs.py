@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 
 from robots.graph import load_robot
-from transfer.controllers.legs import LegError, Legs, leg_fk, leg_ik
+from robots.legs import LegError, Legs, leg_fk, leg_ik
 from transfer.controllers.trot import TrotController, TrotGait
 
 LAYOUTS = {

@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from robots.graph import load_robot
-from transfer.controllers.legs import leg_fk, leg_ik
+from robots.legs import leg_fk, leg_ik
 from transfer.controllers.trot import TrotController
 
 PHASE_III_SPEED_M_S = 0.072  # DARPA Learning Locomotion Phase III metric (SEEDS.md)

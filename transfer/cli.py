@@ -43,6 +43,7 @@ APPS: dict[tuple[str, ...], tuple[str, str]] = {
                                      "LittleDog's signed-derivative policy search on a maneuver"),
     ("dr", "show"): ("transfer.apps.dr_show", "a DR config's terms with their absolute bounds"),
     ("target", "show"): ("transfer.apps.target_show", "a held-out target's values and its coverage by a DR"),
+    ("target", "make"): ("transfer.apps.target_make", "write a robot's held-out target <robot>_b for editing"),
     ("experiment", "hopper_dr"): ("transfer.apps.hopper_dr", "the seed's 1-D hopper domain-randomization experiment"),
     ("bench", "sim"): ("transfer.apps.bench_sim", "raw mujoco.batch vs framework env-step throughput"),
     ("bench", "train"): ("transfer.apps.bench_train", "raw physics vs collection with the policy, update time, time to walk"),
@@ -78,7 +79,7 @@ def main(argv: list[str] | None = None) -> None:
         return
     for words, (module, _) in sorted(APPS.items(), key=lambda kv: -len(kv[0])):
         if tuple(argv[: len(words)]) == words:
-            _run_app(words, module, _with_user_configs(argv[len(words) :]))
+            _run_app(words, module, _with_user_configs(_positional(words, argv[len(words) :])))
             return
     known = sorted({" ".join(w) for w in APPS} | set(UTILITIES))
     print(f"s2r: unknown command {' '.join(argv[:2])!r}{did_you_mean(argv[0], known)}; "
@@ -86,15 +87,19 @@ def main(argv: list[str] | None = None) -> None:
     sys.exit(2)
 
 
-# apps whose first positional argument names a config: s2r target show NAME
-POSITIONAL = {("target", "show"): "target"}
+# apps whose first positional argument names a config: s2r target show NAME, s2r target make ROBOT
+POSITIONAL = {("target", "show"): "target", ("target", "make"): "robot"}
+
+
+def _positional(words: tuple[str, ...], args: list[str]) -> list[str]:
+    if words in POSITIONAL and args and "=" not in args[0] and not args[0].startswith("-"):
+        return [f"{POSITIONAL[words]}={args[0]}", *args[1:]]
+    return args
 
 
 def _run_app(words: tuple[str, ...], module: str, args: list[str]) -> None:
     import importlib
 
-    if words in POSITIONAL and args and "=" not in args[0] and not args[0].startswith("-"):
-        args = [f"{POSITIONAL[words]}={args[0]}", *args[1:]]
     _guard(lambda: _check_choices(args))
     app = importlib.import_module(module)
     sys.argv = [f"s2r {' '.join(words)}", *args]
@@ -102,12 +107,18 @@ def _run_app(words: tuple[str, ...], module: str, args: list[str]) -> None:
 
 
 def _with_user_configs(args: list[str]) -> list[str]:
-    """Add the user robot directory's configs to Hydra's search path, if it exists."""
+    """Add the user robot directory's configs, and the generated ones of the robots named, to Hydra's search path."""
     from robots.registry import user_dir
+    from transfer.apps.generated_configs import generate_missing, robots_named
 
+    if any(a.startswith("hydra.searchpath") for a in args):
+        return args
     configs = user_dir() / "configs"
-    if configs.is_dir() and not any(a.startswith("hydra.searchpath") for a in args):
-        args = [*args, f"hydra.searchpath=[file://{configs}]"]
+    dirs = [configs] if configs.is_dir() else []
+    generated = generate_missing(robots_named(args), [CONFIG_DIR, *dirs])
+    dirs += [generated] if generated is not None else []
+    if dirs:
+        args = [*args, f"hydra.searchpath=[{','.join(f'file://{d}' for d in dirs)}]"]
     return args
 
 

@@ -47,7 +47,7 @@ from transfer.terrain import TerrainSpec
 _TARGET_KEYS = ("name", "robot", "duration_s", "success_distance_m", "command_speed_cm_s",
                 "perturbation", "set", "actuators", "members", "description", "board_size_m")
 _MEMBER_KEYS = ("terrain", "set", "actuators", "description")
-_TERRAIN_KEYS = ("kind", "height_cm", "seed", "size_m", "resolution_m")
+_TERRAIN_KEYS = ("kind", "height_cm", "seed", "size_m", "resolution_m", "scale")
 _PERTURBATION_KEYS = ("xy_m", "yaw_rad", "joint_rad", "slide_m")
 
 
@@ -88,8 +88,8 @@ class Member:
             return default_m
         if self.terrain is None:
             return 1.5
-        # from the start to 10 cm before the far edge: every obstacle crossed
-        return self.terrain.size_m[0] / 2 - 0.1 - self.terrain.start_x
+        # from the start to 10 cm (× the board's scale) before the far edge: every obstacle crossed
+        return self.terrain.size_m[0] / 2 - 0.1 * self.terrain.scale - self.terrain.start_x
 
     def robot_variant(self, graph: BodyGraph) -> BodyGraph:
         """graph, with this member's actuator overrides applied to every actuator."""

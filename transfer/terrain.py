@@ -69,6 +69,10 @@ class TerrainSpec:
     """(x length, y width) of the board [m]; the robot walks along +x."""
     resolution_m: float = 0.02
     """Grid spacing of the heightmap [m]; rounded so the grid spans the board exactly."""
+    scale: float = 1.0
+    """Geometric scale of the obstacles: the board is the scale-1 board of size size_m / scale
+    and height height_cm / scale (same seed), stretched by scale in every direction, start
+    and flat zone included; boards for a robot of another size are LittleDog's, similar."""
 
     def __post_init__(self) -> None:
         if self.kind not in _GENERATORS:
@@ -77,12 +81,14 @@ class TerrainSpec:
                 f"valid kinds: {', '.join(KINDS)}"
             )
         length, width = self.size_m
+        if not self.scale > 0:
+            raise TerrainError(f"scale={self.scale}: must be > 0 (1: LittleDog-sized obstacles)")
         if min(length, width) <= 0:
             raise TerrainError(f"size_m={self.size_m}: both (x length, y width) must be > 0 m")
-        if length < FLAT_LENGTH_M + 1.0:
+        if length < (FLAT_LENGTH_M + 1.0) * self.scale:
             raise TerrainError(
-                f"size_m={self.size_m}: x length must be >= {FLAT_LENGTH_M + 1.0} m "
-                f"({FLAT_LENGTH_M} m flat start zone plus at least 1 m of course)"
+                f"size_m={self.size_m}: x length must be >= {(FLAT_LENGTH_M + 1.0) * self.scale:g} m "
+                f"({FLAT_LENGTH_M * self.scale:g} m flat start zone plus at least {self.scale:g} m of course)"
             )
         if not 0 < self.resolution_m <= min(length, width) / 4:
             raise TerrainError(
@@ -98,12 +104,12 @@ class TerrainSpec:
     @property
     def start_x(self) -> float:
         """Where the robot starts, on the flat zone [m]."""
-        return -self.size_m[0] / 2 + START_OFFSET_M
+        return -self.size_m[0] / 2 + START_OFFSET_M * self.scale
 
     @property
     def course_start_x(self) -> float:
         """Obstacles begin at this x; the board is flat behind it [m]."""
-        return -self.size_m[0] / 2 + FLAT_LENGTH_M
+        return -self.size_m[0] / 2 + FLAT_LENGTH_M * self.scale
 
     @property
     def shape(self) -> tuple[int, int]:
@@ -229,10 +235,11 @@ def grid(terrain: TerrainSpec) -> tuple[np.ndarray, np.ndarray]:
 def generate(terrain: TerrainSpec) -> np.ndarray:
     """Heights [m] of the board, (nrow, ncol), rows along y and columns along x."""
     x, y = grid(terrain)
-    s = x - terrain.course_start_x
-    course = terrain.size_m[0] - FLAT_LENGTH_M
+    k = terrain.scale  # the scale-1 board's coordinates, then its heights stretched back
+    s = (x - terrain.course_start_x) / k
+    course = (terrain.size_m[0] - FLAT_LENGTH_M * k) / k
     rng = np.random.default_rng(terrain.seed)
-    heights = _GENERATORS[terrain.kind](rng, s, y, terrain.height_cm / 100, course)
+    heights = _GENERATORS[terrain.kind](rng, s, y / k, terrain.height_cm / 100 / k, course) * k
     heights = np.where(s < 0, 0.0, heights).astype(np.float64)
     logger.debug("terrain %s: heights in [%.4f, %.4f] m", terrain, heights.min(), heights.max())
     return heights

@@ -36,7 +36,7 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-from transfer.controllers.legs import Legs, leg_ik
+from robots.legs import Legs, leg_ik
 from transfer.terrain import flat_floor
 
 FEATURES = ("margin_m", "margin_rate_m_s", "tilt_rad", "tilt_rate_rad_s", "constant")

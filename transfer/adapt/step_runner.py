@@ -16,8 +16,8 @@ from __future__ import annotations
 import numpy as np
 
 from robots.graph import NOMINAL_KEY
+from robots.legs import Legs, actuator_columns
 from transfer.adapt.step_climb import EDGE, LEGS, StepClimb, Trial, leg_targets
-from transfer.controllers.legs import Legs, actuator_columns
 
 
 def _lift_path(start: np.ndarray, land: np.ndarray, top_z: float, tau: float) -> np.ndarray:

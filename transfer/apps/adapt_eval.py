@@ -142,12 +142,13 @@ def _calibration(cfg: DictConfig, graph, run: Path, out: Path) -> dict:
 
     from transfer.dr import build_dr
     from transfer.privileged import PrivilegedParams
+    from transfer.scale import RobotScale
 
     actor, info, make = _student(run)
     layout = PrivilegedParams.from_json(info["privileged"])
     c = cfg.calibration
     res = {}
-    dr = build_dr(OmegaConf.load(run / "config.yaml").dr)
+    dr = build_dr(OmegaConf.load(run / "config.yaml").dr, scale=RobotScale.of(graph))
     def dr_trace(episodes: int, seed: int):
         sim = Sim(graph, episodes, seed=seed, reset_hooks=[*dr.reset_hooks(), perturb_initial_state(Perturbation())],
                   step_hooks=dr.step_hooks())

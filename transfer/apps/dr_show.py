@@ -27,6 +27,7 @@ from robots.graph import load_robot
 from robots.params import resolve
 from transfer.apps.common import hydra_app
 from transfer.dr import ParamTerm, build_dr
+from transfer.scale import RobotScale
 from transfer.terrain import compile_world
 
 log = logging.getLogger(__name__)
@@ -38,7 +39,7 @@ _KIND_PLURAL = {"body": "bodies", "joint": "joints", "geom": "geoms", "actuator"
 def main(cfg: DictConfig, out: Path) -> dict:
     graph = load_robot(cfg.robot.name)
     model = compile_world(graph)
-    dr = build_dr(cfg.dr, model)
+    dr = build_dr(cfg.dr, model, RobotScale.of(graph))
     choice = HydraConfig.get().runtime.choices.get("dr", "?")
     print(f"{graph.name}, dr={choice}: {len(dr.terms)} term(s)" + ("" if dr.terms else " (no randomization)"))
     terms = {}

@@ -20,6 +20,7 @@ from robots.params import resolve
 from transfer.apps.common import hydra_app
 from transfer.coverage import coverage, member_models
 from transfer.dr import build_dr
+from transfer.scale import RobotScale
 from transfer.targets import Target
 from transfer.terrain import compile_world
 
@@ -34,7 +35,7 @@ def main(cfg: DictConfig, out: Path) -> dict:
     target = Target.from_config(cfg.target)
     graph = load_robot(cfg.robot.name if target.robot is None else target.robot)
     nominal = compile_world(graph, None)
-    dr = build_dr(cfg.dr, model=nominal)
+    dr = build_dr(cfg.dr, model=nominal, scale=RobotScale.of(graph))
     members = []
     print(f"target {target.name} ({graph.name}): {len(target.members)} members, {target.duration_s:g} s episodes")
     for member, model in zip(target.members, member_models(graph, target), strict=True):

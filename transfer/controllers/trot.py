@@ -7,7 +7,7 @@
     data.ctrl[:] = trot(np.array([data.time]), data.qpos[None], data.qvel[None])[0]
     # ... then 5 mj_step calls (100 Hz set-points, PD servos at 500 Hz inside MuJoCo)
 
-Semantics. The legs are those of robot.yaml's feet (`transfer.controllers.legs`: chains
+Semantics. The legs are those of robot.yaml's feet (`robots.legs`: chains
 from the base, hips, lengths and nominal pose read from the graph). Each leg follows a
 foot path in its hip frame (origin at the hip abduction joint, axes of the base); the
 legs' cycle offsets are `Legs.phase`: four legs trot in diagonal pairs (FL+HR, FR+HL half
@@ -46,7 +46,7 @@ import mujoco
 import numpy as np
 
 from robots.graph import NOMINAL_KEY, BodyGraph
-from transfer.controllers.legs import LegError, Legs, actuator_columns, leg_fk, leg_ik
+from robots.legs import LegError, Legs, actuator_columns, leg_fk, leg_ik
 
 logger = logging.getLogger(__name__)
 
@@ -133,7 +133,7 @@ class TrotController:
         self.nu = model.nu
         self._quat_adr = int(model.jnt_qposadr[root]) + 3
         self._vel_adr = int(model.jnt_dofadr[root])
-        self.walk_speed_m_s = WALK_FRACTION * gait.step_length_m / (gait.duty * self.period_s)
+        self.walk_speed_m_s = WALK_FRACTION * float(gait.step_length_m or 0.0) / (gait.duty * self.period_s)
         """The speed the stride is for [m/s]: what speed feedback aims at."""
         self._columns = actuator_columns(model, self.legs).reshape(-1)  # (3 n,) leg-major
         self._hold = model.key(NOMINAL_KEY).ctrl.copy()

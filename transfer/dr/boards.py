@@ -42,6 +42,8 @@ class TerrainTerm:
     """Heights are rounded to this step [cm] (fewer distinct boards); 0 keeps them exact."""
     size_m: Sequence[float] = (4.0, 2.0)
     """(x length, y width) of every board [m]."""
+    scale: float = 1.0
+    """Geometric scale of the boards' obstacles (`TerrainSpec.scale`); `scaled` sets it for a robot."""
 
     def __post_init__(self) -> None:
         if not len(self.classes):
@@ -64,6 +66,15 @@ class TerrainTerm:
         lo, hi = self.heights_cm
         return dataclasses.replace(self, heights_cm=(lo, lo + factor * (hi - lo)))
 
+    def scaled(self, scale) -> TerrainTerm:
+        """The boards for a robot of `transfer.scale.RobotScale` scale: heights, size and obstacles × its length."""
+        k = scale.length
+        if k == 1.0:
+            return self
+        return dataclasses.replace(self, heights_cm=tuple(k * h for h in self.heights_cm),
+                                   height_step_cm=k * self.height_step_cm, size_m=tuple(k * v for v in self.size_m),
+                                   scale=k * self.scale)
+
     def describe(self, model, base_body: str) -> dict[str, Any]:
         """What `s2r dr show` adds to the term's fields: four example boards."""
         return {"example_boards": [dataclasses.asdict(b) for b in self.sample_boards(4, np.random.default_rng(0))]}
@@ -78,9 +89,10 @@ class TerrainTerm:
         if step > 0:
             heights = np.clip(np.round(heights / step) * step, lo, hi)
         size = (float(self.size_m[0]), float(self.size_m[1]))
+        extra = {} if self.scale == 1.0 else {"resolution_m": TerrainSpec.resolution_m * self.scale, "scale": self.scale}
         out = []
         for k, h, s in zip(kinds, heights, seeds):
             kind = self.classes[k]
             h = 0.0 if kind == "flat" else max(float(h), 1e-3)
-            out.append(TerrainSpec(kind, round(h, 6), int(s), size))
+            out.append(TerrainSpec(kind, round(h, 6), int(s), size, **extra))
         return out

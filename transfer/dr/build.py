@@ -1,6 +1,6 @@
 """build_dr: the `dr` config group -> a DR, a frozen set of named terms.
 
-    dr = build_dr(cfg.dr, model=sim_model)     # entries -> terms; checked against model
+    dr = build_dr(cfg.dr, model=sim_model, scale=RobotScale.of(graph))  # entries -> terms, sized, checked
     sim = Sim(graph, num_envs, terrain=dr.terrain().sample_boards(num_envs, rng) if dr.terrain() else None,
               reset_hooks=dr.reset_hooks(), step_hooks=dr.step_hooks(), seed=cfg.seed)
     noise = dr.observation_noise()            # for the policy env, or None
@@ -86,6 +86,11 @@ class DR:
         return dataclasses.replace(self, terms={k: widen(t, factor) if only is None or k in only else t
                                                 for k, t in self.terms.items()})
 
+    def scaled(self, scale) -> DR:
+        """Every term that has `scaled` carried to a robot of `transfer.scale.RobotScale` scale (LittleDog: itself)."""
+        return dataclasses.replace(self, terms={k: t.scaled(scale) if hasattr(t, "scaled") else t
+                                                for k, t in self.terms.items()})
+
     def check(self, model: mujoco.MjModel) -> None:
         """UserError naming the entry if a term does not fit model, or two write one element."""
         owner: dict[tuple[str, str, str], str] = {}
@@ -105,8 +110,10 @@ class DR:
                         owner[key] = name
 
 
-def build_dr(cfg_dr: DictConfig | Mapping[str, Any] | None, model: mujoco.MjModel | None = None) -> DR:
-    """Instantiate every entry of a `dr` config; with a model, also `DR.check` it."""
+def build_dr(cfg_dr: DictConfig | Mapping[str, Any] | None, model: mujoco.MjModel | None = None,
+             scale: Any = None) -> DR:
+    """Instantiate every entry of a `dr` config, carried to a robot's `scale` (`transfer.scale.RobotScale`,
+    `DR.scaled`) if given; with a model, also `DR.check` it."""
     if cfg_dr is None:
         return DR()
     raw = OmegaConf.to_container(cfg_dr, resolve=True) if isinstance(cfg_dr, DictConfig) else dict(cfg_dr)
@@ -127,6 +134,8 @@ def build_dr(cfg_dr: DictConfig | Mapping[str, Any] | None, model: mujoco.MjMode
         else:
             terms[name] = term
     dr = DR(terms, curriculum)
+    if scale is not None:
+        dr = dr.scaled(scale)
     if model is not None:
         dr.check(model)
     return dr

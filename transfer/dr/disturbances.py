@@ -110,11 +110,18 @@ class Push:
                 f"Push: interval_s={list(self.interval_s)} must be [lo, hi] with 0 < lo <= hi [s]"
             )
 
+        if self.impulse_n_s < 0:
+            raise UserError(f"Push: impulse_n_s={self.impulse_n_s:g} must be >= 0 (the direction is random)")
+
     def describe(self, model, base_body: str) -> dict[str, Any]:
         """What `s2r dr show` adds to the term's fields: the body pushed."""
         return {"body": self.body or base_body}
-        if self.impulse_n_s < 0:
-            raise UserError(f"Push: impulse_n_s={self.impulse_n_s:g} must be >= 0 (the direction is random)")
+
+    def scaled(self, scale) -> Push:
+        """The push for a robot of `transfer.scale.RobotScale` scale: the impulse × its mass, the same shove in m/s."""
+        if scale.mass == 1.0:
+            return self
+        return dataclasses.replace(self, impulse_n_s=self.impulse_n_s * scale.mass)
 
     def body_name(self, sim: Sim) -> str:
         return self.body or str(sim.graph.meta.base_body)

@@ -28,6 +28,7 @@ a binned total-variation distance per element.
 
 from __future__ import annotations
 
+import dataclasses
 import logging
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -105,6 +106,18 @@ class ParamTerm:
         n, width = nominal.shape
         x = dist.draw(self.distribution, *self.bounds(), rng, (count, n if self.per_element else 1, width))
         return np.broadcast_to(self._value(nominal, x), (count, n, width)).copy()
+
+    def scaled(self, scale) -> ParamTerm:
+        """The term for a robot of `transfer.scale.RobotScale` scale: offset and absolute bounds × the
+        factor of the Param's unit (`robots.params.KINDS` dims); relative ("scale") bounds as they are."""
+        from robots.params import KINDS
+
+        kind, _, attr = split_address(self.param)
+        factor = scale.factor(KINDS[kind][attr].dims)
+        if self.mode == "scale" or factor == 1.0:
+            return self
+        low, high = self.bounds()
+        return dataclasses.replace(self, low=(low * factor).tolist(), high=(high * factor).tolist())
 
     def support(self, nominal: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(low_abs, high_abs), each (n, width): the interval the values stay in."""

@@ -99,7 +99,7 @@ class WalkTask:
         if self.gait_prior == "none":
             return None
         from robots.errors import UserError
-        from transfer.controllers.legs import LegError
+        from robots.legs import LegError
         from transfer.tasks.gait_prior import TrotPrior
 
         try:
