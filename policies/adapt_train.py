@@ -57,9 +57,8 @@ STUDENT = "policies.adapt_models:StudentModel"
 
 def train_adaptive(cfg: DictConfig, out: Path) -> dict:
     """Both phases into out (see module docstring); the results dict."""
-    import hydra
 
-    from policies.train_job import build_env
+    from policies.train_job import build_env, walk_check, walk_task
 
     if cfg.resume:
         raise UserError("resume=true is not supported with adapt=...; start a new run_dir")
@@ -69,11 +68,10 @@ def train_adaptive(cfg: DictConfig, out: Path) -> dict:
     adapt = OmegaConf.to_container(cfg.adapt, resolve=True)
     assert isinstance(adapt, dict)
     graph = load_robot(cfg.robot.name)
-    task = hydra.utils.instantiate(cfg.task)
+    task = walk_task(cfg, graph)
     task_cfg = OmegaConf.to_container(cfg.task, resolve=True)
     assert isinstance(task_cfg, dict)
-    walk = WalkCheck(int(cfg.eval_episodes), float(cfg.eval_duration_s), tuple(cfg.walk_command),
-                     float(cfg.walk_success_rate))
+    walk = walk_check(cfg, graph)
 
     env = build_env(_with(cfg, history_len=0), graph, seed)
     if env.privileged.width == 0:
@@ -150,7 +148,7 @@ def _phase2(runner, env, graph, task, out: Path, student: dict, walk: WalkCheck,
         losses = dict(runner.alg.last_losses)
         actor = runner.get_inference_policy()
         ev = evaluate_nominal(graph, lambda g, m, a=actor: PolicyController(g, m, a, task, walk.command, history_len),
-                              walk.episodes, walk.duration_s, seed)
+                              walk.episodes, walk.duration_s, seed, walk.min_speed_cm_s)
         runner.alg.train_mode()
         wall = time.perf_counter() - t0
         row = {"iteration": completed_iterations(runner), "wall_time_s": wall, **ev, **losses}

@@ -33,8 +33,19 @@ from transfer.scale import RobotScale
 log = logging.getLogger(__name__)
 
 
+def walk_task(cfg: DictConfig, graph):
+    """The configured task, sized for the robot (`WalkTask.scaled`)."""
+    return hydra.utils.instantiate(cfg.task).scaled(RobotScale.of(graph))
+
+
+def walk_check(cfg: DictConfig, graph, **kwargs) -> WalkCheck:
+    """The nominal walking check of the config, sized for the robot (`WalkCheck.scaled`)."""
+    return WalkCheck(int(cfg.eval_episodes), float(cfg.eval_duration_s), tuple(cfg.walk_command),
+                     float(cfg.walk_success_rate), **kwargs).scaled(RobotScale.of(graph))
+
+
 def build_env(cfg: DictConfig, graph, seed: int) -> LocomotionEnv:
-    task = hydra.utils.instantiate(cfg.task)
+    task = walk_task(cfg, graph)
     dr = build_dr(cfg.dr, scale=RobotScale.of(graph))
     terrain = terrain_spec(cfg)
     boards = None
@@ -76,8 +87,6 @@ def train_run(cfg: DictConfig, out: Path) -> dict:
         log.info(f"resumed from {ckpt.name} at iteration {completed_iterations(runner)}")
     budget = TrainBudget(int(cfg.max_iterations), float(cfg.time_budget_s), int(cfg.eval_every),
                          float(cfg.max_diverged_fraction))
-    walk = WalkCheck(int(cfg.eval_episodes), float(cfg.eval_duration_s), tuple(cfg.walk_command),
-                     float(cfg.walk_success_rate))
-    result = train(runner, env, graph, hydra.utils.instantiate(cfg.task), out, budget, walk, seed)
+    result = train(runner, env, graph, env.task, out, budget, walk_check(cfg, graph), seed)
     return {"robot": graph.name, "dr": cfg.dr_name, **result}
 

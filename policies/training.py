@@ -26,6 +26,7 @@ run continues its own history (`policies.checkpoints`).
 from __future__ import annotations
 
 import contextlib
+import dataclasses
 import json
 import logging
 import time
@@ -39,7 +40,7 @@ from omegaconf import DictConfig, OmegaConf
 from policies.checkpoints import TrainState, completed_iterations, make_saves_atomic
 from policies.controller import PolicyController
 from policies.deploy import recorded_method
-from policies.nominal import evaluate_nominal
+from policies.nominal import WALK_SPEED_CM_S, evaluate_nominal
 from robots.errors import UserError
 from transfer.files import write_json
 
@@ -63,6 +64,15 @@ class WalkCheck:
     command: tuple[float, float] = (0.10, 0.0)
     success_rate: float = 0.9
     stop_when_walking: bool = False
+    min_speed_cm_s: float = WALK_SPEED_CM_S
+    """An episode walks at this forward speed or faster (`policies.nominal`)."""
+
+    def scaled(self, scale) -> WalkCheck:
+        """The check for a robot of `transfer.scale.RobotScale` scale: command and speed × sqrt(length)."""
+        if scale.speed == 1.0:
+            return self
+        return dataclasses.replace(self, command=(self.command[0] * scale.speed, self.command[1]),
+                                   min_speed_cm_s=self.min_speed_cm_s * scale.speed)
 
 
 RUNNERS = ("OnPolicyRunner", "OffPolicyRunner")
@@ -138,7 +148,7 @@ def train(runner, env, graph, task, out: Path, budget: TrainBudget, walk: WalkCh
         ended, diverged = env.episodes_ended - ended, env.episodes_diverged - diverged
         actor = runner.get_inference_policy()
         ev = evaluate_nominal(graph, lambda g, m, a=actor: PolicyController(g, m, a, task, walk.command),
-                              walk.episodes, walk.duration_s, seed)
+                              walk.episodes, walk.duration_s, seed, walk.min_speed_cm_s)
         runner.alg.train_mode()
         wall = wall0 + time.perf_counter() - t0
         it = completed_iterations(runner)

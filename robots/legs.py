@@ -4,6 +4,7 @@
     p = leg_fk(q, legs)                     # (..., n, 3) feet in the hip frames, of joint angles (..., n, 3)
     q = leg_ik(p, legs)                     # and back (closed form)
     legs.phase                              # (n,) trot/tripod cycle offsets from where the hips are
+    body_length_m(model, "base")            # fore-aft extent of the base's geoms: speeds in body lengths/s
 
 A leg is the chain of joints from the base body to the body carrying a foot geom of
 robot.yaml's `feet`: three hinges, abduction about the hip's x axis, then flexion and

@@ -254,6 +254,9 @@ def _match(model: mujoco.MjModel, kind: str, pattern: str, address: str) -> tupl
     except re.error as err:
         raise UserError(f"Param {address!r}: bad regex {pattern!r} ({err})") from None
     hits = [(n, i) for n, i in elements if regex.fullmatch(n)]
+    if not elements and kind == "actuator":
+        raise UserError(f"Param {address!r}: the robot has no actuators; add an `actuators:` entry to its "
+                        f"robot.yaml (robots/meta.py)")
     if not hits:
         names = [n for n, _ in elements]
         raise UserError(

@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 
 from robots.graph import load_robot
-from robots.legs import LegError, Legs, leg_fk, leg_ik
+from robots.legs import LegError, Legs, body_length_m, leg_fk, leg_ik
 from transfer.controllers.trot import TrotController, TrotGait
 
 LAYOUTS = {
@@ -96,6 +96,7 @@ def test_legs_are_read_from_the_feet_and_the_ik_is_exact_in_mujoco(walker):
     assert legs.n == n and legs.names == tuple(graph.meta.feet)
     assert (legs.signs[legs.left > 0, 2] == -1).all() and (legs.signs[legs.left < 0, 2] == 1).all()
     assert legs.knee_sign.tolist() == [-1.0] * n  # every nominal knee bends backward
+    assert body_length_m(model, "base") == pytest.approx(0.7)  # the base box, 2 × 0.35 m
     rng = np.random.default_rng(0)
     q0 = np.array([[graph.meta.nominal_angle(j) for j in names] for names in legs.joints])
     q = q0 + rng.uniform(-0.3, 0.3, (20, n, 3))

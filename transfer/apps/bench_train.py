@@ -18,14 +18,13 @@ import logging
 import time
 from pathlib import Path
 
-import hydra
 import numpy as np
 import torch
 from mujoco.batch import Batch
 from omegaconf import DictConfig
 
-from policies.train_job import build_env
-from policies.training import TrainBudget, WalkCheck, make_runner, quiet, train, train_cfg
+from policies.train_job import build_env, walk_check
+from policies.training import TrainBudget, make_runner, quiet, train, train_cfg
 from robots.graph import load_robot
 from transfer.apps.common import hydra_app
 from transfer.config_nodes import to_dict
@@ -94,9 +93,8 @@ def main(cfg: DictConfig, out: Path) -> dict:
                             to_dict(cfg.task))
         budget = TrainBudget(int(cfg.max_iterations), float(cfg.time_budget_s), int(cfg.eval_every),
                          float(cfg.max_diverged_fraction))
-        walk = WalkCheck(int(cfg.eval_episodes), float(cfg.eval_duration_s), tuple(cfg.walk_command),
-                         float(cfg.walk_success_rate), stop_when_walking=True)
-        result = train(fresh, fresh.env, graph, hydra.utils.instantiate(cfg.task), out, budget, walk, seed)
+        result = train(fresh, fresh.env, graph, fresh.env.task, out, budget, walk_check(cfg, graph, stop_when_walking=True),
+                       seed)
         results.update(time_to_walk_s=result["time_to_walk_s"], walk_history=result["history"])
         ttw = result["time_to_walk_s"]
         print("  time to walk: " + (f"{ttw:.0f} s" if ttw is not None else f"not within {cfg.time_budget_s:g} s"))

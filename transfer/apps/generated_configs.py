@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import logging
 from pathlib import Path
+from typing import Any
 
 import yaml
 from omegaconf import OmegaConf
@@ -67,13 +68,15 @@ def generate_missing(robots: list[str], config_dirs: list[Path]) -> Path | None:
 
 def target_config(robot: str) -> dict:
     """The `<robot>_b` target of robot, from LittleDog's littledog_b."""
-    template = OmegaConf.to_container(OmegaConf.load(CONFIG_DIR / "target" / f"{TEMPLATE_TARGET}.yaml"))
-    assert isinstance(template, dict)
-    return target_for(load_robot(robot), template, load_robot(REFERENCE_ROBOT))
+    return target_for(load_robot(robot), _template("target", TEMPLATE_TARGET), load_robot(REFERENCE_ROBOT))
 
 
 def dr_config(robot: str) -> dict:
     """The training DR of robot, from LittleDog's."""
-    template = OmegaConf.to_container(OmegaConf.load(CONFIG_DIR / "dr" / f"{TEMPLATE_DR}.yaml"))
-    assert isinstance(template, dict)
-    return dr_for(load_robot(robot), template, load_robot(REFERENCE_ROBOT))
+    return dr_for(load_robot(robot), _template("dr", TEMPLATE_DR), load_robot(REFERENCE_ROBOT))
+
+
+def _template(group: str, name: str) -> dict[str, Any]:
+    raw = OmegaConf.to_container(OmegaConf.load(CONFIG_DIR / group / f"{name}.yaml"))
+    assert isinstance(raw, dict)
+    return {str(k): v for k, v in raw.items()}

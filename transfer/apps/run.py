@@ -16,6 +16,7 @@ import numpy as np
 from omegaconf import DictConfig
 
 from robots.graph import load_robot
+from robots.legs import body_length_m
 from transfer.apps.common import hydra_app
 from transfer.config_nodes import instantiate, parameter_set, terrain_spec
 from transfer.episodes import measured_mean, run_episode, summarize
@@ -50,9 +51,13 @@ def main(cfg: DictConfig, out: Path) -> dict:
         "episodes": sim.num_envs,
         "energy_j": float(np.mean(m["energy_j"])),
     }
+    length = body_length_m(sim.model, graph.meta.base_body or sim.model.body(1).name)
+    results.update(body_length_m=length, speed_body_lengths_s=results["speed_cm_s"] / 100 / length if length else None)
     print(
         f"{graph.name} {results['controller']} on {results['terrain']}: "
-        f"speed {results['speed_cm_s']:.2f} cm/s, distance {results['distance_m']:.2f} m, "
+        f"speed {results['speed_cm_s']:.2f} cm/s"
+        + (f" ({results['speed_body_lengths_s']:.2f} body lengths/s)" if length else "")
+        + f", distance {results['distance_m']:.2f} m, "
         f"falls {results['falls']}/{sim.num_envs}, drift {results['lateral_drift_m']:+.3f} m"
         + (f", diverged {results['diverged_episodes']}/{sim.num_envs} (no speed)" if results["diverged_episodes"] else "")
     )

@@ -41,6 +41,7 @@ MuJoCo had to reset (`transfer.episodes.fallen`); time-outs at
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass, field
 
 import mujoco
@@ -93,6 +94,20 @@ class WalkTask:
             from robots.errors import UserError
 
             raise UserError(f"task.heading_gain={self.heading_gain:g} must be >= 0 (0: yaw-rate commands)")
+
+    def scaled(self, scale) -> WalkTask:
+        """The task for a robot of `transfer.scale.RobotScale` scale (LittleDog: itself): speeds, their
+        tracking widths and the air time × sqrt(length) (the same Froude number); the penalties on
+        squared speeds, heights and torques divided by the square of their unit's factor."""
+        if scale.length == 1.0 and scale.mass == 1.0:
+            return self
+        v, length, torque = scale.speed, scale.length, scale.mass * scale.length
+        w = self.rewards
+        rewards = dataclasses.replace(w, lin_vel_z=w.lin_vel_z / v**2, base_height=w.base_height / length**2,
+                                      torques=w.torques / torque**2)
+        return dataclasses.replace(
+            self, command_vx_m_s=tuple(v * c for c in self.command_vx_m_s), tracking_sigma_m_s=v * self.tracking_sigma_m_s,
+            air_time_target_s=v * self.air_time_target_s, rewards=rewards)
 
     def prior(self, graph: BodyGraph, model: mujoco.MjModel):
         """The gait prior of this task for the robot, or None."""
