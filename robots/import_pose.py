@@ -34,6 +34,7 @@ GAIN_ANGLE_RAD = 0.3  # kp·GAIN_ANGLE_RAD = torque limit
 KD_RATIO = 20.0  # kd = kp / KD_RATIO
 STABLE_KP = 0.25  # kp <= STABLE_KP·M_ii/dt²: ω·dt <= 0.5 for the explicit position term
 STANCE_SAG_RAD = 0.05  # kp >= stance torque / STANCE_SAG_RAD
+PLACEHOLDER_FACTOR = 20.0  # an effort limit over this many times weight x half the stance depth is a placeholder
 STAND_FRACTION = 0.75  # foot depth below the hip / leg reach
 LIMIT_MARGIN = 0.05  # fraction of a joint range the nominal pose keeps clear (at most 0.1)
 _JOINT_TYPES = (int(mujoco.mjtJoint.mjJNT_HINGE), int(mujoco.mjtJoint.mjJNT_SLIDE))
@@ -263,6 +264,7 @@ def actuator_entries(
     capped: dict[str, str] = {}
     weak: dict[str, str] = {}
     defaulted: list[str] = []
+    placeholders: dict[str, str] = {}
     groups: dict[tuple, list[str]] = {}
     for j in _actuated(model):
         name, dof = model.joint(j).name, model.jnt_dofadr[j]
@@ -271,6 +273,10 @@ def actuator_entries(
         if limit <= 0:
             limit = default_limit
             defaulted.append(name)
+        elif name not in hints["gains"] and limit > PLACEHOLDER_FACTOR * default_limit:
+            # e.g. Solo's URDF: 1000 N·m on a 2.5 kg robot; gains from it would shake the robot apart
+            placeholders[name] = f"{limit:g} N·m"
+            limit = default_limit
         if abs(stance[dof]) > limit:
             weak[name] = f"{abs(stance[dof]):.3g} > {limit:g} N·m"
         kp, kd = hints["gains"].get(name, (0.0, 0.0))
@@ -299,6 +305,11 @@ def actuator_entries(
         notes.append(
             f"no effort limit for {', '.join(defaulted)}; torque_limit_nm set to {default_limit:g} "
             "(robot weight x half the stance depth): set the real value in robot.yaml"
+        )
+    if placeholders:
+        notes.append(
+            f"effort limits over {PLACEHOLDER_FACTOR:g}x the robot's weight x half the stance depth taken for "
+            f"placeholders and set to {default_limit:g} N·m: {_summary(placeholders)}; set the real values in robot.yaml"
         )
     if weak:
         notes.append(f"the nominal stance needs more than the torque limit at {_summary(weak)}")

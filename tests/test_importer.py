@@ -233,6 +233,15 @@ def test_solo12_from_example_robot_data(tmp_path, rng):
     assert check_limits(model, graph.nominal_qpos(model)) == []
     z0, z, tilt = _stand(graph)
     assert z > 0.9 * z0 and tilt < 0.05
+    # its URDF's 1000 N·m effort limits are placeholders: the limit and gains come from its weight
+    text = (folder / "robot.yaml").read_text()
+    assert "taken for placeholders" in text
+    assert all(a.torque_limit_nm < 5.0 and a.kp < 20.0 for a in graph.meta.actuators)
+    # the shank meshes around the feet do not stand on the ground; the feet do
+    shanks = [g for g in range(model.ngeom) if model.body(model.geom_bodyid[g]).name.endswith("LOWER_LEG")
+              and model.geom(g).name not in graph.meta.feet and model.geom_contype[g] + model.geom_conaffinity[g] > 0]
+    assert shanks == [] and all(model.geom(f).conaffinity == 1 for f in graph.meta.feet)
+    assert "- trot" in (tmp_path / "configs" / "controller" / "solo12.yaml").read_text()  # legs the trot drives
 
 
 def _error(source: Path, **kwargs) -> str:
