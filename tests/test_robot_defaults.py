@@ -62,6 +62,17 @@ def test_generated_target_scales_with_leg_length(big, littledog):
     assert target.command_speed_cm_s == pytest.approx(ref.command_speed_cm_s * np.sqrt(k), rel=1e-3)
 
 
+def test_any_littledog_target_is_a_template(big, littledog):
+    """target=<robot>_actuators from littledog_actuators: actuator overrides carry by their unit."""
+    s = RobotScale.of(big)
+    out = target_for(big, _config("target", "littledog_actuators"), littledog)
+    assert out["name"] == "walker4_actuators"
+    friction = out["members"]["dcmotor_friction"]["actuators"]
+    assert friction["kind"] == "dcmotor" and friction["frictionloss"] == pytest.approx(0.03 * s.mass * s.length, rel=1e-4)
+    assert out["members"]["delay_20ms"]["set"]["actuator/.*/delay"] == 0.02
+    Target.from_config(out)
+
+
 def test_a_scaled_board_is_littledogs_board_stretched():
     small = TerrainSpec("rocks", 8.0, 1001, (2.5, 1.0))
     big = TerrainSpec("rocks", 8.0 * 3, 1001, (2.5 * 3, 1.0 * 3), resolution_m=0.02 * 3, scale=3.0)

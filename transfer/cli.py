@@ -109,13 +109,13 @@ def _run_app(words: tuple[str, ...], module: str, args: list[str]) -> None:
 def _with_user_configs(args: list[str]) -> list[str]:
     """Add the user robot directory's configs, and the generated ones of the robots named, to Hydra's search path."""
     from robots.registry import user_dir
-    from transfer.apps.generated_configs import generate_missing, robots_named
+    from transfer.apps.generated_configs import generate_missing, named
 
     if any(a.startswith("hydra.searchpath") for a in args):
         return args
     configs = user_dir() / "configs"
     dirs = [configs] if configs.is_dir() else []
-    generated = generate_missing(robots_named(args), [CONFIG_DIR, *dirs])
+    generated = generate_missing(named(args, "robot"), named(args, "target"), [CONFIG_DIR, *dirs])
     dirs += [generated] if generated is not None else []
     if dirs:
         args = [*args, f"hydra.searchpath=[{','.join(f'file://{d}' for d in dirs)}]"]

@@ -1,15 +1,17 @@
 """Defaults for a robot without files of its own: its held-out target and its training DR, from LittleDog's.
 
-    target = target_for(graph, littledog_b_config)    # the config of target=<robot>_b
-    dr = dr_for(graph, littledog_dr_config)           # the config of dr=<robot>
+    target = target_for(graph, littledog_b_config, littledog)    # the config of target=<robot>_b
+    dr = dr_for(graph, littledog_dr_config, littledog)            # the config of dr=<robot>
 
-One template each, LittleDog's (`configs/target/littledog_b.yaml`, `configs/dr/littledog.yaml`),
-carried to the robot with `transfer.scale.RobotScale`:
+LittleDog's configs are the templates (`configs/target/littledog_<suffix>.yaml` for
+`target=<robot>_<suffix>`, `_b` by default; `configs/dr/littledog.yaml`), carried to the
+robot with `transfer.scale.RobotScale`:
 
 - target: the same boards (classes and seeds) geometrically scaled by the robot's length
   (heights, board size, obstacles; members named by their scaled heights), the same
   relative Param changes (`*0.85` stays), absolute values × their unit's factor (a delay
-  stays), the LittleDog base body's addresses renamed to the robot's base, the start
+  stays; actuator overrides too: `frictionloss` × mass · length, `kind: dcmotor` as it is),
+  the LittleDog base body's addresses renamed to the robot's base, the start
   perturbation × length, and speed and duration × sqrt(length) (the same Froude number,
   so crossing a board takes the same number of strides).
 - DR: LittleDog's entries with its base body and leg links renamed to the robot's
@@ -29,17 +31,23 @@ from typing import Any
 from robots.graph import BodyGraph
 from robots.params import KINDS, split_address
 from transfer.scale import REFERENCE_ROBOT, RobotScale
+from transfer.terrain import TerrainSpec
 
 TEMPLATE_TARGET = "littledog_b"
 TEMPLATE_DR = REFERENCE_ROBOT
+ACTUATOR_UNITS = {"kp": ("actuator", "kp"), "kd": ("actuator", "kd"), "torque_limit_nm": ("actuator", "torque_limit"),
+                  "armature": ("joint", "armature"), "damping": ("joint", "damping"),
+                  "frictionloss": ("joint", "frictionloss")}
+"""robot.yaml actuator fields a target may override -> the Param (kind, attr) whose unit they have."""
 
 
 def target_for(graph: BodyGraph, template: dict[str, Any], template_graph: BodyGraph) -> dict[str, Any]:
-    """The `<robot>_b` target config of graph, from template (LittleDog's target config)."""
+    """The `<robot>_<suffix>` target config of graph from template, LittleDog's `littledog_<suffix>`."""
     s = RobotScale.of(graph)
     k = s.length
     out = copy.deepcopy(template)
-    out["name"] = f"{graph.name}_b"
+    suffix = str(template.get("name", TEMPLATE_TARGET)).removeprefix(f"{template_graph.name}_")
+    out["name"] = f"{graph.name}_{suffix}"
     out["robot"] = graph.name
     base, ref_base = str(graph.meta.base_body), str(template_graph.meta.base_body)
     out["set"] = {_rename(a, ref_base, base): _scaled_value(a, v, s) for a, v in (template.get("set") or {}).items()}
@@ -55,6 +63,8 @@ def target_for(graph: BodyGraph, template: dict[str, Any], template_graph: BodyG
         if key in pert:
             pert[key] = round(float(pert[key]) * k, 5)
     out["perturbation"] = pert
+    if template.get("actuators"):
+        out["actuators"] = _scaled_actuators(template["actuators"], s)
     members = {}
     for name, member in (template.get("members") or {}).items():
         member = copy.deepcopy(member or {})
@@ -62,11 +72,13 @@ def target_for(graph: BodyGraph, template: dict[str, Any], template_graph: BodyG
         if terrain:
             h = round(float(terrain.get("height_cm", 0.0)) * k, 1)
             terrain.update(height_cm=h, scale=round(k, 6), resolution_m=round(0.02 * k, 5))
-            if "size_m" in terrain:
-                terrain["size_m"] = [round(k * v, 4) for v in terrain["size_m"]]
+            if "size_m" in terrain or template.get("board_size_m") is None:  # a default-sized board too
+                terrain["size_m"] = [round(k * v, 4) for v in terrain.get("size_m", TerrainSpec.size_m)]
             name = f"{terrain['kind']}_{h:.1f}" if re.fullmatch(r"[a-z]+_[0-9.]+", str(name)) else name
         if member.get("set"):
             member["set"] = {_rename(a, ref_base, base): _scaled_value(a, v, s) for a, v in member["set"].items()}
+        if member.get("actuators"):
+            member["actuators"] = _scaled_actuators(member["actuators"], s)
         members[name] = member
     out["members"] = members
     return out
@@ -106,6 +118,16 @@ def _rename_key(name: str, template_graph: BodyGraph, graph: BodyGraph) -> str:
     """trunk_mass -> base_mass: an entry named after the template's base names the robot's."""
     ref = str(template_graph.meta.base_body)
     return "base" + name[len(ref):] if name.startswith(ref + "_") else name
+
+
+def _scaled_actuators(fields: dict[str, Any], s: RobotScale) -> dict[str, Any]:
+    """Actuator overrides for the robot: numbers × their unit's factor (a delay, a kind stay)."""
+    out = dict(fields)
+    for key, value in fields.items():
+        if key in ACTUATOR_UNITS and isinstance(value, (int, float)) and not isinstance(value, bool):
+            kind, attr = ACTUATOR_UNITS[key]
+            out[key] = round(float(value) * s.factor(KINDS[kind][attr].dims), 6)
+    return out
 
 
 def _scaled_value(address: str, value: Any, s: RobotScale) -> Any:

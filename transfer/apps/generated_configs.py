@@ -1,10 +1,11 @@
 """Configs a robot needs and does not have, written where Hydra finds them before an app starts.
 
-    dirs = generate_missing(["go1", "solo12"], config_dirs)   # writes target/go1_b.yaml, dr/go1.yaml, ...
+    dirs = generate_missing(["go1"], ["go1_actuators"], config_dirs)   # target/go1_b, go1_actuators, dr/go1
 
 For every robot named on the command line (`robot=go1`, `robot=a,b` in a sweep) that
-has no `target/<robot>_b.yaml` or `dr/<robot>.yaml` in any config directory, the one
-from LittleDog's template (`transfer.robot_defaults`) is written under
+has no `target/<robot>_b.yaml` or `dr/<robot>.yaml` in any config directory, or no file
+for a `target=<robot>_<suffix>` it names, the one from LittleDog's template
+(`littledog_<suffix>`, `transfer.robot_defaults`) is written under
 `<user dir>/.generated/` (`$S2R_ROBOTS`, else `./s2r_robots`), which joins Hydra's
 search path. The files are rewritten on every run, so they follow the templates; to
 edit a robot's target, `s2r target make ROBOT` writes it to `<user dir>/configs/target/`,
@@ -23,7 +24,7 @@ from omegaconf import OmegaConf
 from robots.errors import UserError
 from robots.graph import load_robot
 from robots.registry import user_dir
-from transfer.robot_defaults import TEMPLATE_DR, TEMPLATE_TARGET, dr_for, target_for
+from transfer.robot_defaults import TEMPLATE_DR, dr_for, target_for
 from transfer.scale import REFERENCE_ROBOT
 
 log = logging.getLogger(__name__)
@@ -36,39 +37,41 @@ def generated_dir() -> Path:
     return user_dir() / ".generated"
 
 
-def robots_named(args: list[str]) -> list[str]:
-    """Robot names of `robot=` overrides (comma lists included); sweep functions are left alone."""
+def named(args: list[str], key: str) -> list[str]:
+    """Values of `key=` overrides (comma lists included), e.g. the robots of robot=a,b; sweep functions are left alone."""
     names: list[str] = []
     for arg in args:
-        key, sep, value = arg.partition("=")
-        if sep and key.lstrip("+") == "robot" and "(" not in value:
+        k, sep, value = arg.partition("=")
+        if sep and k.lstrip("+") == key and "(" not in value:
             names += [v.strip() for v in value.split(",") if v.strip()]
     return names
 
 
-def generate_missing(robots: list[str], config_dirs: list[Path]) -> Path | None:
+def generate_missing(robots: list[str], targets: list[str], config_dirs: list[Path]) -> Path | None:
     """Write the missing target and DR configs of robots; the generated config dir, or None if none was needed."""
     wrote = False
     for robot in dict.fromkeys(robots):
-        for group, name, make in (("target", f"{robot}_b", target_config), ("dr", robot, dr_config)):
+        wanted = [f"{robot}_b", *(t for t in targets if t.startswith(f"{robot}_") and t != f"{robot}_b")]
+        jobs = [("target", t, lambda r, t=t: target_config(r, t.removeprefix(f"{r}_"))) for t in wanted]
+        for group, name, make in (*jobs, ("dr", robot, dr_config)):
             if any((d / group / f"{name}.yaml").is_file() for d in config_dirs):
                 continue
             try:
                 config = make(robot)
-            except UserError:
-                continue  # no such robot, or one the templates do not fit: the app says so itself
+            except (UserError, FileNotFoundError):
+                continue  # no such robot or template, or one the templates do not fit: the app says so itself
             path = generated_dir() / group / f"{name}.yaml"
             path.parent.mkdir(parents=True, exist_ok=True)
-            template = TEMPLATE_TARGET if group == "target" else f"dr/{TEMPLATE_DR}"
+            template = f"{REFERENCE_ROBOT}_{name.removeprefix(robot + '_')}" if group == "target" else f"dr/{TEMPLATE_DR}"
             path.write_text(HEADER.format(template=template, robot=robot) + yaml.safe_dump(config, sort_keys=False))
             log.debug("wrote %s", path)
             wrote = True
     return generated_dir() if wrote or generated_dir().is_dir() else None
 
 
-def target_config(robot: str) -> dict:
-    """The `<robot>_b` target of robot, from LittleDog's littledog_b."""
-    return target_for(load_robot(robot), _template("target", TEMPLATE_TARGET), load_robot(REFERENCE_ROBOT))
+def target_config(robot: str, suffix: str = "b") -> dict:
+    """The `<robot>_<suffix>` target of robot, from LittleDog's littledog_<suffix>."""
+    return target_for(load_robot(robot), _template("target", f"{REFERENCE_ROBOT}_{suffix}"), load_robot(REFERENCE_ROBOT))
 
 
 def dr_config(robot: str) -> dict:
