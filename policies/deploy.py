@@ -2,6 +2,7 @@
 
     method = from_run("outputs/train/A", target)     # Method("dr", ...) for a dr=wide run
     recorded_method(json.loads(Path("outputs/train/A/policy.json").read_text()))   # 'dr'
+    run_of_robot("multirun/train/S", "go1")          # the go1 run of a sweep `s2r train -m robot=...`
 
 A run records its method in `policy.json` when it trains (`method`: `adaptive` for a
 student of `s2r train adapt=...`, `sysid` under `dr=from_sysid`, `none` without DR,
@@ -10,8 +11,10 @@ student of `s2r train adapt=...`, `sysid` under `dr=from_sysid`, `none` without 
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 
+from robots.errors import UserError
 from transfer.methods import Method
 from transfer.targets import Target
 
@@ -47,3 +50,25 @@ def from_run(run_dir: Path, target: Target, name: str | None = None) -> Method:
     history_len = int(info.get("history_len", 0))
     return Method(name or recorded_method(info),
                   lambda graph, model: PolicyController(graph, model, actor, task, command, history_len))
+
+
+def run_of_robot(path: Path, robot: str) -> Path:
+    """path if it is a run of robot; in a sweep directory, the one run under it that trained robot.
+
+    A one-line UserError for a run of another robot, or a sweep with none (or several) for robot.
+    """
+    path = Path(path)
+    if (path / "policy.json").is_file():
+        trained = json.loads((path / "policy.json").read_text()).get("robot")
+        if trained not in (None, robot):
+            raise UserError(f"run={path} trained {trained}, not {robot}: pass robot={trained} or that robot's run")
+        return path
+    found = {p.parent: json.loads(p.read_text()).get("robot") for p in sorted(path.glob("*/policy.json"))}
+    mine = [run for run, r in found.items() if r == robot]
+    if len(mine) == 1:
+        return mine[0]
+    if not found:
+        raise UserError(f"run={path}: no policy.json there or in its subdirectories; give a run of s2r train")
+    if not mine:
+        raise UserError(f"run={path}: no run of {robot} in this sweep (robots: {', '.join(sorted(map(str, found.values())))})")
+    raise UserError(f"run={path}: {len(mine)} runs of {robot} ({', '.join(p.name for p in mine)}); name one")

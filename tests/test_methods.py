@@ -58,3 +58,20 @@ def test_method_names_come_from_the_config_or_the_class():
 ])
 def test_a_run_is_named_by_the_method_it_recorded(info, name):
     assert recorded_method(info) == name
+
+
+def test_a_sweep_directory_gives_each_robot_its_run(tmp_path):
+    import json
+
+    from policies.deploy import run_of_robot
+    from robots.errors import UserError
+
+    for k, robot in enumerate(["solo12", "go1"]):
+        (tmp_path / f"{k}_robot={robot}").mkdir()
+        (tmp_path / f"{k}_robot={robot}" / "policy.json").write_text(json.dumps({"robot": robot}))
+    assert run_of_robot(tmp_path, "go1") == tmp_path / "1_robot=go1"
+    assert run_of_robot(tmp_path / "0_robot=solo12", "solo12") == tmp_path / "0_robot=solo12"
+    with pytest.raises(UserError, match="no run of laikago in this sweep"):
+        run_of_robot(tmp_path, "laikago")
+    with pytest.raises(UserError, match="trained solo12, not go1"):
+        run_of_robot(tmp_path / "0_robot=solo12", "go1")

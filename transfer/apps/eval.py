@@ -4,13 +4,16 @@
     s2r eval target=littledog_b run=outputs/train/A              # the policy and the trot
     s2r eval 'runs={dr:outputs/train/A,none:outputs/train/B}' baseline=false
     s2r eval -m hydra/launcher=local robot=hopper,littledog
+    s2r eval -m robot=solo12,go1 run=multirun/train/S         # each robot's run of a training sweep
 
     s2r eval 'methods={toy:{_target_:mymodule.ToyController}}'     # a new method: one module + one config
 
 Every method (`transfer.methods.Method`) runs on the same members and the same seeded
 episodes, so the per-body table compares them directly. Method names: the baseline's
 (`trot`, `hop`, `stand`), the keys of `methods` and `runs`, and for `run=DIR` the method
-the run recorded when it trained (`dr`, `none`, `sysid`, `adaptive`; `policies.deploy`). Prints
+the run recorded when it trained (`dr`, `none`, `sysid`, `adaptive`; `policies.deploy`);
+a `run` or `runs` entry may be a sweep directory of `s2r train -m robot=...`, whose run of
+this robot is taken. Prints
 the per-board table (success with 95% Wilson intervals, speed), writes `report.md`,
 `episodes.csv`/`episodes.json`, `summary.json`, PNG plots and `results.json` (`rows`:
 one per body × target member × method; `pairwise`: tests between methods) into the run
@@ -39,7 +42,7 @@ log = logging.getLogger(__name__)
 
 def methods_of(cfg: DictConfig, target: Target) -> list[Method]:
     """The baseline (if asked), every `methods` entry, then every trained run, each a Method."""
-    from policies.deploy import from_run
+    from policies.deploy import from_run, run_of_robot
 
     methods = []
     if cfg.baseline:
@@ -48,10 +51,11 @@ def methods_of(cfg: DictConfig, target: Target) -> list[Method]:
         if not isinstance(node, dict):
             raise UserError(f"methods.{name}: give a controller config, e.g. methods={{{name}:{{_target_:module.Class}}}}")
         methods.append(Method.from_controller_config(node, name))
+    robot = str(cfg.robot.name)
     for name, run_dir in to_dict(cfg.runs).items():
-        methods.append(from_run(Path(run_dir), target, name))
+        methods.append(from_run(run_of_robot(Path(run_dir), robot), target, name))
     if cfg.run:
-        methods.append(from_run(Path(cfg.run), target))
+        methods.append(from_run(run_of_robot(Path(cfg.run), robot), target))
     return unique(methods)
 
 
