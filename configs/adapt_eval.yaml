@@ -7,7 +7,7 @@ defaults:
 run: null            # a run of `s2r train adapt=rma`: the student (adaptive), its teacher in run/teacher (oracle)
 dr_run: null         # a DR-only run of `s2r train` (method dr); null leaves it out
 none_run: null       # a run of `s2r train dr=none` (method none); null leaves it out
-targets: [littledog_b, littledog_extrap]   # configs/target/
+targets: ['${robot.name}_b', '${robot.name}_extrap']   # configs/target/ (generated from littledog_* for a new robot)
 episodes: 10         # per member and method
 seed: 0
 nthread: null
@@ -24,7 +24,7 @@ latency:
   jump_s: 4.0        # the Params jump from nominal at this time [s]
   episodes: 16
   jumps:             # name: ParameterSet applied at jump_s
-    payload: {body/trunk/mass: '*1.2'}
+    payload: {body/@base/mass: '*1.2'}
     weak_servos: {actuator/.*/kp: '*0.8'}
     slippery: {geom/.*/friction: 0.55}
 

@@ -10,7 +10,8 @@ Kinds and attributes (`ATTRS`): body mass/com/inertia, joint damping/frictionlos
 armature/range, geom friction (sliding, torsional, rolling)/solref/solimp, actuator
 kp/kd/torque_limit/delay/gear, terrain friction/stiffness/damping (the ground geom), and
 option gravity/timestep (`option/gravity`, no name part). The regex is matched in full
-against element names; joint attributes skip the free joint. A Param resolves once, at
+against element names; joint attributes skip the free joint. `body/@base/mass` names the
+robot's base (the root body) whatever it is called, so one config fits every robot. A Param resolves once, at
 construction, to the MuJoCo fields and rows it writes, so nothing on the hot path parses
 or searches. Unknown kinds, attributes and names are `UserError`s listing the valid
 ones, with close matches.
@@ -72,6 +73,8 @@ LOWER_BOUNDS: dict[tuple[str, str], tuple[float, bool]] = {
 """(kind, attr) -> (lower bound, strict): the physically valid values of a Param. Every
 value written from `set=`, a target, robot.yaml or a DR's support is checked against it."""
 TERRAIN_GEOM = "terrain"
+BASE_ALIAS = "@base"
+"""The name part of an address that means the robot's base body (`body/@base/mass`)."""
 _GAIN = {"fixed": 0, "dcmotor": 3}  # mjtGain values
 _DCMOTOR = 3
 _RIGID_TYPES = (mujoco.mjtJoint.mjJNT_HINGE.value, mujoco.mjtJoint.mjJNT_SLIDE.value)
@@ -249,6 +252,8 @@ def _match(model: mujoco.MjModel, kind: str, pattern: str, address: str) -> tupl
     if kind == "option":
         return ["option"], np.zeros(1, int)
     elements = _elements(model, kind)
+    if kind == "body" and pattern == BASE_ALIAS and model.nbody > 1:
+        pattern = re.escape(model.body(1).name)
     try:
         regex = re.compile(pattern)
     except re.error as err:

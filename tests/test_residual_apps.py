@@ -14,7 +14,16 @@ import sys
 from pathlib import Path
 
 from robots.graph import load_robot
-from transfer.residual.demo import TARGET_CONFIG, load_target, record_logs
+from transfer.residual.demo import record_logs
+from transfer.targets import Target
+
+TARGET_CONFIG = Path(__file__).resolve().parents[1] / "configs" / "target" / "littledog_actuators.yaml"
+
+
+def load_target(path: Path) -> Target:
+    from omegaconf import OmegaConf
+
+    return Target.from_config(OmegaConf.load(path))
 
 
 def s2r(*args: str, cwd: Path) -> subprocess.CompletedProcess:

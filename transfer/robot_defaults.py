@@ -41,16 +41,17 @@ ACTUATOR_UNITS = {"kp": ("actuator", "kp"), "kd": ("actuator", "kd"), "torque_li
 """robot.yaml actuator fields a target may override -> the Param (kind, attr) whose unit they have."""
 
 
-def target_for(graph: BodyGraph, template: dict[str, Any], template_graph: BodyGraph) -> dict[str, Any]:
+def target_for(graph: BodyGraph, template: dict[str, Any], template_graph: BodyGraph,
+               scale: RobotScale | None = None) -> dict[str, Any]:
     """The `<robot>_<suffix>` target config of graph from template, LittleDog's `littledog_<suffix>`."""
-    s = RobotScale.of(graph)
+    s = RobotScale.of(graph) if scale is None else scale
     k = s.length
     out = copy.deepcopy(template)
     suffix = str(template.get("name", TEMPLATE_TARGET)).removeprefix(f"{template_graph.name}_")
     out["name"] = f"{graph.name}_{suffix}"
     out["robot"] = graph.name
-    base, ref_base = str(graph.meta.base_body), str(template_graph.meta.base_body)
-    out["set"] = {_rename(a, ref_base, base): _scaled_value(a, v, s) for a, v in (template.get("set") or {}).items()}
+    names = _Names(template_graph, graph)
+    out["set"] = {names.rename(a): _scaled_value(a, v, s) for a, v in (template.get("set") or {}).items()}
     if template.get("board_size_m") is not None:
         out["board_size_m"] = [round(k * v, 4) for v in template["board_size_m"]]
     for key in ("duration_s", "command_speed_cm_s"):
@@ -76,7 +77,7 @@ def target_for(graph: BodyGraph, template: dict[str, Any], template_graph: BodyG
                 terrain["size_m"] = [round(k * v, 4) for v in terrain.get("size_m", TerrainSpec.size_m)]
             name = f"{terrain['kind']}_{h:.1f}" if re.fullmatch(r"[a-z]+_[0-9.]+", str(name)) else name
         if member.get("set"):
-            member["set"] = {_rename(a, ref_base, base): _scaled_value(a, v, s) for a, v in member["set"].items()}
+            member["set"] = {names.rename(a): _scaled_value(a, v, s) for a, v in member["set"].items()}
         if member.get("actuators"):
             member["actuators"] = _scaled_actuators(member["actuators"], s)
         members[name] = member
@@ -87,6 +88,7 @@ def target_for(graph: BodyGraph, template: dict[str, Any], template_graph: BodyG
 def dr_for(graph: BodyGraph, template: dict[str, Any], template_graph: BodyGraph) -> dict[str, Any]:
     """The training DR config of graph, from template (LittleDog's DR config)."""
     base, ref_base = str(graph.meta.base_body), str(template_graph.meta.base_body)
+    names = _Names(template_graph, graph)
     links = "|".join(b.name for b in graph.bodies if b.name != base and _moves(graph, b.name))
     ref_links = [b.name for b in template_graph.bodies if b.name != ref_base]
     out = {}
@@ -94,7 +96,7 @@ def dr_for(graph: BodyGraph, template: dict[str, Any], template_graph: BodyGraph
         entry = copy.deepcopy(entry)
         if isinstance(entry, dict):
             if isinstance(entry.get("param"), str):
-                entry["param"] = _rename(entry["param"], ref_base, base)
+                entry["param"] = names.rename(entry["param"])
             body = entry.get("body")
             if isinstance(body, str) and body:
                 if body == ref_base:
@@ -109,9 +111,29 @@ def _moves(graph: BodyGraph, name: str) -> bool:
     return any(j.child == name for j in graph.joints)
 
 
-def _rename(address: str, old: str, new: str) -> str:
-    kind, regex, attr = split_address(address)
-    return f"{kind}/{new}/{attr}" if kind == "body" and regex == old else address
+class _Names:
+    """The template robot's base and feet in an address, renamed to the robot's."""
+
+    def __init__(self, template_graph: BodyGraph, graph: BodyGraph):
+        self.base = (str(template_graph.meta.base_body), str(graph.meta.base_body))
+        self.feet = (set(template_graph.meta.feet), "|".join(graph.meta.feet))
+
+    def rename(self, address: str) -> str:
+        kind, regex, attr = split_address(address)
+        if kind == "body" and regex == self.base[0]:
+            return f"body/{self.base[1]}/{attr}"
+        feet, mine = self.feet
+        if kind == "geom" and regex and mine and _matches_exactly(regex, feet):
+            return f"geom/{mine}/{attr}"
+        return address
+
+
+def _matches_exactly(regex: str, names: set[str]) -> bool:
+    """regex names these and (among names like them) no other: `.*_foot` for LittleDog's four feet."""
+    try:
+        return all(re.fullmatch(regex, n) for n in names) and not re.fullmatch(regex, "trunk")
+    except re.error:
+        return False
 
 
 def _rename_key(name: str, template_graph: BodyGraph, graph: BodyGraph) -> str:

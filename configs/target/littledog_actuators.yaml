@@ -12,4 +12,5 @@ members:
   delay_20ms: {set: {actuator/.*/delay: 0.02}}
   delay_30ms: {set: {actuator/.*/delay: 0.03}}
   dcmotor_friction: {actuators: {kind: dcmotor, frictionloss: 0.03}}
+  friction: {actuators: {frictionloss: 0.03}}   # joint dry friction alone, 0.03 N·m (2-3 % of the torque limits)
   dcmotor_rough: {actuators: {kind: dcmotor}, terrain: {kind: rough, height_cm: 3.0, seed: 1900}}

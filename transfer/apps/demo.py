@@ -109,7 +109,11 @@ def main(cfg: DictConfig, out: Path) -> dict:
         from transfer.residual.demo import residual_demo, summary
 
         print("\nresidual dynamics: target logs (DC-motor torque-speed line + joint friction), fit, held-out error")
-        residual = residual_demo(out / "residual", nthread=cfg.nthread)
+        from hydra import compose
+
+        actuators = Target.from_config(compose(config_name="eval", overrides=[f"robot={graph.name}",
+                                                                              "target=littledog_actuators"]).target)
+        residual = residual_demo(out / "residual", actuators, nthread=cfg.nthread)
         print(summary(residual))
     return {"robot": graph.name, "methods": [m.name for m in methods], "tour": tour, "training": trained,
             "sysid": identified, "residual": residual, **report}

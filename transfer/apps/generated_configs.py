@@ -1,11 +1,11 @@
 """Configs a robot needs and does not have, written where Hydra finds them before an app starts.
 
-    dirs = generate_missing(["go1"], ["go1_actuators"], config_dirs)   # target/go1_b, go1_actuators, dr/go1
+    dirs = generate_missing(["go1"], config_dirs)   # target/go1_b.yaml, go1_actuators.yaml, ..., dr/go1.yaml
 
-For every robot named on the command line (`robot=go1`, `robot=a,b` in a sweep) that
-has no `target/<robot>_b.yaml` or `dr/<robot>.yaml` in any config directory, or no file
-for a `target=<robot>_<suffix>` it names, the one from LittleDog's template
-(`littledog_<suffix>`, `transfer.robot_defaults`) is written under
+For every robot named on the command line (`robot=go1`, `robot=a,b` in a sweep), each
+LittleDog target `littledog_<suffix>` is a template: where no config directory has a
+`target/<robot>_<suffix>.yaml` (or `dr/<robot>.yaml`), the one made from LittleDog's
+(`transfer.robot_defaults`) is written under
 `<user dir>/.generated/` (`$S2R_ROBOTS`, else `./s2r_robots`), which joins Hydra's
 search path. The files are rewritten on every run, so they follow the templates; to
 edit a robot's target, `s2r target make ROBOT` writes it to `<user dir>/configs/target/`,
@@ -14,6 +14,7 @@ where it takes the generated one's place.
 
 from __future__ import annotations
 
+import functools
 import logging
 from pathlib import Path
 from typing import Any
@@ -25,7 +26,7 @@ from robots.errors import UserError
 from robots.graph import load_robot
 from robots.registry import user_dir
 from transfer.robot_defaults import TEMPLATE_DR, dr_for, target_for
-from transfer.scale import REFERENCE_ROBOT
+from transfer.scale import REFERENCE_ROBOT, RobotScale
 
 log = logging.getLogger(__name__)
 CONFIG_DIR = Path(__file__).resolve().parents[2] / "configs"
@@ -47,11 +48,14 @@ def named(args: list[str], key: str) -> list[str]:
     return names
 
 
-def generate_missing(robots: list[str], targets: list[str], config_dirs: list[Path]) -> Path | None:
+def generate_missing(robots: list[str], config_dirs: list[Path]) -> Path | None:
     """Write the missing target and DR configs of robots; the generated config dir, or None if none was needed."""
     wrote = False
+    suffixes = [p.stem.removeprefix(f"{REFERENCE_ROBOT}_") for p in sorted((CONFIG_DIR / "target").glob(f"{REFERENCE_ROBOT}_*.yaml"))]
     for robot in dict.fromkeys(robots):
-        wanted = [f"{robot}_b", *(t for t in targets if t.startswith(f"{robot}_") and t != f"{robot}_b")]
+        if robot == REFERENCE_ROBOT:
+            continue
+        wanted = [f"{robot}_{suffix}" for suffix in suffixes]
         jobs = [("target", t, lambda r, t=t: target_config(r, t.removeprefix(f"{r}_"))) for t in wanted]
         for group, name, make in (*jobs, ("dr", robot, dr_config)):
             if any((d / group / f"{name}.yaml").is_file() for d in config_dirs):
@@ -71,7 +75,14 @@ def generate_missing(robots: list[str], targets: list[str], config_dirs: list[Pa
 
 def target_config(robot: str, suffix: str = "b") -> dict:
     """The `<robot>_<suffix>` target of robot, from LittleDog's littledog_<suffix>."""
-    return target_for(load_robot(robot), _template("target", f"{REFERENCE_ROBOT}_{suffix}"), load_robot(REFERENCE_ROBOT))
+    return target_for(load_robot(robot), _template("target", f"{REFERENCE_ROBOT}_{suffix}"),
+                      load_robot(REFERENCE_ROBOT), _scale(robot))
+
+
+@functools.cache
+def _scale(robot: str) -> RobotScale:
+    """The robot's scale, once per process (every target of a robot needs it)."""
+    return RobotScale.of(load_robot(robot))
 
 
 def dr_config(robot: str) -> dict:

@@ -1,11 +1,12 @@
 """The residual step of `make demo`: record target logs, fit, score on held-out ones (< 2 min).
 
     from transfer.residual.demo import residual_demo
-    results = residual_demo(out_dir)          # LittleDog under littledog_actuators/dcmotor_friction
+    results = residual_demo(out_dir, target)  # target: littledog_actuators (its member dcmotor_friction)
     results["one_step_error"], results["open_loop_error_1s"], results["reduction_pct"]
     print(summary(results))                   # two lines for the demo's output
 
-The target is a LittleDog whose actuators are DC motors (MuJoCo's torque–speed line)
+The caller composes the target (`make demo`: littledog_actuators) and passes it; the
+member `dcmotor_friction` is a LittleDog whose actuators are DC motors (MuJoCo's torque–speed line)
 with extra joint dry friction: effects no Param of the nominal simulator expresses. It
 records `train_episodes` episodes of the standing multisine excitation (`s2r rollout
 controller=excite`) for fitting and `heldout_episodes` with other seeds (Sim and
@@ -31,21 +32,11 @@ import time
 from pathlib import Path
 
 import numpy as np
-from omegaconf import OmegaConf
 
 from robots.graph import BodyGraph, load_robot
 from transfer.targets import Target
 
 log = logging.getLogger(__name__)
-
-TARGET_CONFIG = Path(__file__).resolve().parents[2] / "configs" / "target" / "littledog_actuators.yaml"
-
-
-def load_target(path: Path) -> Target:
-    raw = OmegaConf.to_container(OmegaConf.load(path), resolve=True)
-    assert isinstance(raw, dict)
-    return Target.from_config(raw)
-
 
 def record_logs(path: Path, graph: BodyGraph, target: Target, member: str, episodes: int, duration_s: float,
                 seed: int, nthread: int | None = 1) -> Path:
@@ -74,7 +65,7 @@ def record_logs(path: Path, graph: BodyGraph, target: Target, member: str, episo
     return path
 
 
-def residual_demo(out: Path, kind: str = "mlp", train_episodes: int = 8, heldout_episodes: int = 4,
+def residual_demo(out: Path, target: Target, kind: str = "mlp", train_episodes: int = 8, heldout_episodes: int = 4,
                   duration_s: float = 10.0, steps: int = 2000, seed: int = 0, nthread: int | None = 1) -> dict:
     """Record, fit and score (see module docstring); the results dict."""
     from transfer.residual.fit import TrainConfig
@@ -84,7 +75,7 @@ def residual_demo(out: Path, kind: str = "mlp", train_episodes: int = 8, heldout
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
-    member, graph, target = "dcmotor_friction", load_robot("littledog"), load_target(TARGET_CONFIG)
+    member, graph = "dcmotor_friction", load_robot(str(target.robot or "littledog"))
     train = record_logs(out / "residual_train.mcap", graph, target, member, train_episodes, duration_s, seed, nthread)
     heldout = record_logs(out / "residual_heldout.mcap", graph, target, member, heldout_episodes, duration_s,
                           seed + 1, nthread)
