@@ -20,6 +20,8 @@ Semantics worth knowing:
     joint); such dummy links get MASS_FLOOR_KG and INERTIA_FLOOR, far below any real
     link, so M(q) hardly changes. Massless links on fixed joints are left to MuJoCo's
     `fusestatic`, which merges them into their parent.
+  * Every robot geom gets a name (`<link>_<type>`, numbered when a link has several), so
+    every geom's friction or solref is a Param (`geom/.*/friction` reaches all of them).
   * Robot geoms get contype 0 / conaffinity 1: they touch the ground (1 / 1) but not
     each other, since overlapping URDF collision shapes would push the links apart.
   * The other collision geoms of a foot's link (the shank the foot is fixed to) collide
@@ -334,6 +336,21 @@ def fit_foot_spheres(spec: mujoco.MjSpec, feet: list[mujoco.MjsGeom]) -> list[st
         geom.pos = ((lo + hi) / 2).tolist()
         geom.quat = [1.0, 0.0, 0.0, 0.0]
     return notes
+
+
+def name_geoms(spec: mujoco.MjSpec) -> list[str]:
+    """Name every unnamed robot geom `<link>_<type>` (then `_2`, `_3` ... on one link); no notes."""
+    taken = {g.name for g in spec.geoms if g.name}
+    for geom in spec.geoms:
+        if geom.name or geom.parent.name == "world":
+            continue
+        base = f"{geom.parent.name}_{_GEOM(geom.type).name.removeprefix('mjGEOM_').lower()}"
+        name, i = base, 2
+        while name in taken:
+            name, i = f"{base}_{i}", i + 1
+        geom.name = name
+        taken.add(name)
+    return []
 
 
 def filter_collisions(spec: mujoco.MjSpec, feet: Sequence[mujoco.MjsGeom] = ()) -> list[str]:

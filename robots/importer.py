@@ -126,6 +126,7 @@ def import_robot(
     base.fuse = 0  # a fixed base would otherwise be fused into the world and lose its name
     notes += fixes.fit_foot_spheres(spec, foot_geoms)
     notes += fixes.filter_collisions(spec, foot_geoms)
+    notes += fixes.name_geoms(spec)
     for joint in spec.joints:  # graph.py gives ctrlrange only to joints limited == TRUE
         if (
             joint.type in (_HINGE, _SLIDE)
