@@ -242,6 +242,8 @@ def test_solo12_from_example_robot_data(tmp_path, rng):
               and model.geom(g).name not in graph.meta.feet and model.geom_contype[g] + model.geom_conaffinity[g] > 0]
     assert shanks == [] and all(model.geom(f).conaffinity == 1 for f in graph.meta.feet)
     assert "- trot" in (tmp_path / "configs" / "controller" / "solo12.yaml").read_text()  # legs the trot drives
+    names = [model.geom(g).name for g in range(model.ngeom)]
+    assert all(names) and len(set(names)) == len(names)  # every geom a Param: geom/.*/friction reaches all
 
 
 def _error(source: Path, **kwargs) -> str:
