@@ -44,7 +44,7 @@ from robots.errors import UserError
 from robots.graph import load_robot
 from transfer.adapt import estimates
 from transfer.adapt.oracle import Oracle
-from transfer.apps.common import hydra_app
+from transfer.apps.common import hydra_app, target_config
 from transfer.evaluate import evaluate
 from transfer.parameter_set import ParameterSet
 from transfer.report import format_pairwise, format_table, write_report
@@ -57,7 +57,6 @@ METHODS = ("adaptive", "dr", "oracle", "none")
 
 @hydra_app("adapt_eval")
 def main(cfg: DictConfig, out: Path) -> dict:
-    from hydra import compose
 
     from policies.deploy import from_run
 
@@ -71,7 +70,7 @@ def main(cfg: DictConfig, out: Path) -> dict:
     pooled, tests = [], []
     rng = np.random.default_rng(int(cfg.seed))
     for name in cfg.targets:
-        target = Target.from_config(compose(config_name="eval", overrides=[f"robot={graph.name}", f"target={name}"]).target)
+        target = Target.from_config(target_config(graph.name, name))
         command = (target.command_speed_cm_s / 100.0, 0.0)
         runs = {"adaptive": run, "dr": cfg.dr_run, "none": cfg.none_run}
         policies = {m: from_run(Path(r), target).make_controller for m, r in runs.items() if r}
@@ -138,7 +137,6 @@ def _student(run: Path):
 
 
 def _calibration(cfg: DictConfig, graph, run: Path, out: Path) -> dict:
-    from hydra import compose
 
     from transfer.dr import build_dr
     from transfer.privileged import PrivilegedParams
@@ -165,7 +163,7 @@ def _calibration(cfg: DictConfig, graph, run: Path, out: Path) -> dict:
     res["training DR (fresh)"] = estimates.calibration(trace, layout.observe(sim), float(c.at_s), layout.labels, 1.0,
                                                        coupling)
     for name in cfg.targets:
-        target = Target.from_config(compose(config_name="eval", overrides=[f"robot={graph.name}", f"target={name}"]).target)
+        target = Target.from_config(target_config(graph.name, name))
         cover = []
         for k, member in enumerate(target.members):
             variant = member.robot_variant(graph)

@@ -104,6 +104,20 @@ def _fail(out: Path, message: str, mode: RunMode | None) -> None:
         sys.exit(1)
 
 
+def compose(config_name: str, overrides: list[str]):
+    """hydra.compose inside a running app, on the app's own search path (user and generated configs)."""
+    from hydra import compose as hydra_compose
+
+    search = list(HydraConfig.get().searchpath) if HydraConfig.initialized() else []
+    extra = [f"hydra.searchpath=[{','.join(search)}]"] if search else []
+    return hydra_compose(config_name=config_name, overrides=[*overrides, *extra])
+
+
+def target_config(robot: str, name: str):
+    """The composed config of target `name` for robot (its own file, a user's, or a generated one)."""
+    return compose("eval", [f"robot={robot}", f"target={name}"]).target
+
+
 def write_results(out: Path, results: dict[str, Any]) -> None:
     """results.json, atomically; NaN and infinities become null (JSON has no such numbers)."""
     write_json(out / "results.json", results)

@@ -33,7 +33,7 @@ from omegaconf import DictConfig, OmegaConf
 
 from policies.deploy import from_run
 from robots.graph import load_robot
-from transfer.apps.common import hydra_app
+from transfer.apps.common import compose, hydra_app, target_config
 from transfer.config_nodes import instantiate
 from transfer.episodes import measured_mean, run_episode, summarize
 from transfer.evaluate import evaluate
@@ -109,10 +109,8 @@ def main(cfg: DictConfig, out: Path) -> dict:
         from transfer.residual.demo import residual_demo, summary
 
         print("\nresidual dynamics: target logs (DC-motor torque-speed line + joint friction), fit, held-out error")
-        from hydra import compose
 
-        actuators = Target.from_config(compose(config_name="eval", overrides=[f"robot={graph.name}",
-                                                                              "target=littledog_actuators"]).target)
+        actuators = Target.from_config(target_config(graph.name, "littledog_actuators"))
         residual = residual_demo(out / "residual", actuators, nthread=cfg.nthread)
         print(summary(residual))
     return {"robot": graph.name, "methods": [m.name for m in methods], "tour": tour, "training": trained,
@@ -121,14 +119,13 @@ def main(cfg: DictConfig, out: Path) -> dict:
 
 def _train(cfg: DictConfig, run_dir: Path, extra: list[str]) -> dict:
     """A short training run (the `train` config, the demo's overrides, then extra) into run_dir."""
-    from hydra import compose
 
     from policies.train_job import train_run
 
     run_dir.mkdir(parents=True, exist_ok=True)
     overrides = [f"robot={cfg.robot.name}", f"time_budget_s={cfg.train_budget_s}", f"seed={cfg.seed}",
                  *cfg.train_overrides, *extra]
-    train_cfg = compose(config_name="train", overrides=overrides)
+    train_cfg = compose("train", overrides)
     print(f"\ntraining a {cfg.robot.name} policy ({' '.join(extra)}) for {train_cfg.time_budget_s:g} s")
     (run_dir / "config.yaml").write_text(OmegaConf.to_yaml(train_cfg, resolve=False))
     result = train_run(train_cfg, run_dir)

@@ -28,7 +28,6 @@ import time
 from collections.abc import Sequence
 from pathlib import Path
 
-from hydra import compose
 from omegaconf import open_dict
 
 PARAMS = (
@@ -43,6 +42,7 @@ def sysid_demo(out: Path, robot: str, target: str, params: Sequence[str] = PARAM
                duration_s: float = 20.0, amplitude_rad: float = 0.05, noise=(0.001, 0.02),
                max_windows: int = 32, nthread: int | None = None) -> dict:
     """Record, identify; the sysid results plus `log`, `identified` and `seconds`."""
+    from transfer.apps.common import compose
     from transfer.apps.rollout import main as rollout_app
     from transfer.apps.sysid_app import main as sysid_app
     from transfer.targets import Target
@@ -50,9 +50,9 @@ def sysid_demo(out: Path, robot: str, target: str, params: Sequence[str] = PARAM
     t0 = time.perf_counter()
     out.mkdir(parents=True, exist_ok=True)
     log_path = out / "target.mcap"
-    target_cfg = compose(config_name="rollout", overrides=[f"robot={robot}", f"target={target}"]).target
+    target_cfg = compose("rollout", overrides=[f"robot={robot}", f"target={target}"]).target
     member = next(iter(Target.from_config(target_cfg).members)).name
-    rec = compose(config_name="rollout", overrides=[
+    rec = compose("rollout", overrides=[
         f"robot={robot}", "controller=excite", f"controller.amplitude_rad={amplitude_rad}", f"target={target}",
         f"member={member}", "floor=flat", f"episodes={episodes}", f"duration_s={duration_s}", f"noise.qpos_std={noise[0]}",
         f"noise.qvel_std={noise[1]}", f"out={log_path}"])
@@ -60,7 +60,7 @@ def sysid_demo(out: Path, robot: str, target: str, params: Sequence[str] = PARAM
     recorded = inspect.unwrap(rollout_app)(rec, out)  # the app's fn(cfg, out), not its Hydra main
     fit_dir = out / "sysid"
     fit_dir.mkdir(exist_ok=True)
-    sid = compose(config_name="sysid", overrides=[
+    sid = compose("sysid", overrides=[
         f"robot={robot}", f"logs=[{log_path}]", f"params=[{','.join(params)}]", "report=false",
         f"max_windows={max_windows}"])
     _with_nthread(sid, nthread)
