@@ -29,3 +29,7 @@ hydra:
     subdir: ${hydra.job.num}_${hydra.job.override_dirname}
   job:
     chdir: false
+    config:
+      override_dirname:   # sweep subdirs like 0_robot-go1: a path that is a valid override value
+        kv_sep: '-'
+        item_sep: _

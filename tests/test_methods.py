@@ -67,11 +67,11 @@ def test_a_sweep_directory_gives_each_robot_its_run(tmp_path):
     from robots.errors import UserError
 
     for k, robot in enumerate(["solo12", "go1"]):
-        (tmp_path / f"{k}_robot={robot}").mkdir()
-        (tmp_path / f"{k}_robot={robot}" / "policy.json").write_text(json.dumps({"robot": robot}))
-    assert run_of_robot(tmp_path, "go1") == tmp_path / "1_robot=go1"
-    assert run_of_robot(tmp_path / "0_robot=solo12", "solo12") == tmp_path / "0_robot=solo12"
+        (tmp_path / f"{k}_robot-{robot}").mkdir()
+        (tmp_path / f"{k}_robot-{robot}" / "policy.json").write_text(json.dumps({"robot": robot}))
+    assert run_of_robot(tmp_path, "go1") == tmp_path / "1_robot-go1"
+    assert run_of_robot(tmp_path / "0_robot-solo12", "solo12") == tmp_path / "0_robot-solo12"
     with pytest.raises(UserError, match="no run of laikago in this sweep"):
         run_of_robot(tmp_path, "laikago")
     with pytest.raises(UserError, match="trained solo12, not go1"):
-        run_of_robot(tmp_path / "0_robot=solo12", "go1")
+        run_of_robot(tmp_path / "0_robot-solo12", "go1")
