@@ -24,3 +24,4 @@ hydra:
       override_dirname:   # sweep subdirs like 0_robot-go1: a path that is a valid override value
         kv_sep: '-'
         item_sep: _
+        exclude_keys: [run, runs, dr_run, none_run, logs, model, out, identified, sysid_result, residual, nthread, torch_threads]   # paths and threads name no job
