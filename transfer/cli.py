@@ -115,7 +115,8 @@ def _with_user_configs(args: list[str]) -> list[str]:
         return args
     configs = user_dir() / "configs"
     dirs = [configs] if configs.is_dir() else []
-    generated = generate_missing(named(args, "robot"), [CONFIG_DIR, *dirs])
+    targets = named(args, "target") + [t.strip(" []'\"") for t in named(args, "targets")]
+    generated = generate_missing(named(args, "robot"), targets, [CONFIG_DIR, *dirs])
     dirs += [generated] if generated is not None else []
     if dirs:
         args = [*args, f"hydra.searchpath=[{','.join(f'file://{d}' for d in dirs)}]"]
