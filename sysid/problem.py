@@ -72,13 +72,29 @@ class SysidProblem:
         return next(p for p in self.params if p.address == address)
 
     def truth(self, address: str) -> float | None:
-        """The fitted number in force when the logs were recorded, if they say (meta.params)."""
+        """The fitted number in force when the logs were recorded, if they say (meta.params, under
+        this address or another naming the same elements: body/@base/mass for body/trunk/mass)."""
         fp = self.param(address)
-        found = [fp.number(ep.meta.params[address]) for ep in self.episodes if address in ep.meta.params]
+        found = []
+        for ep in self.episodes:
+            key = address if address in ep.meta.params else next((k for k in ep.meta.params if self._same(k, fp)), None)
+            if key is not None:
+                found.append(fp.number(ep.meta.params[key]))
         numbers = [f for f in found if f is not None]
         if not found or len(numbers) < len(found) or not np.allclose(numbers, numbers[0]):
             return None
         return numbers[0]
+
+
+    def _same(self, key: str, fp: FitParam) -> bool:
+        from robots.errors import UserError
+        from robots.params import resolve
+
+        try:
+            other = resolve(key, self.model)
+        except UserError:
+            return False
+        return (other.kind, other.attr, tuple(other.names)) == (fp.param.kind, fp.param.attr, tuple(fp.param.names))
 
 
 def build_problem(
