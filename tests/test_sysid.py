@@ -144,3 +144,10 @@ def test_damped_state_steps_run_from_gauss_newton_to_short_steps():
     assert all(a > b for a, b in zip(norms, norms[1:]))  # the damping path shortens the step
     assert all(cost(s) < cost(np.zeros(6)) for s in steps)  # and every candidate is a descent step
     np.testing.assert_allclose(steps[-1], steps[0] / 2)
+
+
+def test_the_truth_is_found_under_another_name_for_the_same_element():
+    """A log records body/trunk/mass; fitting body/@base/mass (LittleDog's base) reads that truth."""
+    ep = record_littledog({"body/trunk/mass": 2.3}, 1.0, sensor_noise())
+    problem = build_problem(load_robot("littledog"), [ep], ["body/@base/mass"])
+    assert problem.truth("body/@base/mass") == pytest.approx(2.3)
