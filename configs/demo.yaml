@@ -1,7 +1,7 @@
 # s2r demo / make demo: the baseline trot over one board of each terrain class
 defaults:
   - robot: littledog
-  - controller: trot
+  - controller: ${robot}   # the robot's baseline (LittleDog: its open-loop trot)
   - target: littledog_b
   - _self_
 
