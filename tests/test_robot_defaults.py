@@ -84,7 +84,7 @@ def test_dr_absolute_amounts_scale_by_their_unit(big, littledog):
     wide = _config("dr", "wide")
     s = RobotScale.of(big)
     plain, scaled = build_dr(wide), build_dr(wide, scale=s)
-    assert scaled.terms["kp"] is plain.terms["kp"] or scaled.terms["kp"] == plain.terms["kp"]  # relative
+    assert scaled.terms["kp"] == plain.terms["kp"]  # relative
     np.testing.assert_allclose(scaled.terms["com"].bounds()[1], s.length * np.asarray(plain.terms["com"].bounds()[1]))
     assert scaled.terms["joint_frictionloss"].high == pytest.approx(s.mass * s.length * plain.terms["joint_frictionloss"].high)
     assert scaled.terms["push"].impulse_n_s == pytest.approx(s.mass * plain.terms["push"].impulse_n_s)

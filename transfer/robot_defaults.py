@@ -117,21 +117,22 @@ class _Names:
     def __init__(self, template_graph: BodyGraph, graph: BodyGraph):
         self.base = (str(template_graph.meta.base_body), str(graph.meta.base_body))
         self.feet = (set(template_graph.meta.feet), "|".join(graph.meta.feet))
+        self.others = {b.name for b in template_graph.bodies}  # names a feet regex must not match
 
     def rename(self, address: str) -> str:
         kind, regex, attr = split_address(address)
         if kind == "body" and regex == self.base[0]:
             return f"body/{self.base[1]}/{attr}"
         feet, mine = self.feet
-        if kind == "geom" and regex and mine and _matches_exactly(regex, feet):
+        if kind == "geom" and regex and mine and _matches_exactly(regex, feet, self.others):
             return f"geom/{mine}/{attr}"
         return address
 
 
-def _matches_exactly(regex: str, names: set[str]) -> bool:
+def _matches_exactly(regex: str, names: set[str], others: set[str]) -> bool:
     """regex names these and (among names like them) no other: `.*_foot` for LittleDog's four feet."""
     try:
-        return all(re.fullmatch(regex, n) for n in names) and not re.fullmatch(regex, "trunk")
+        return all(re.fullmatch(regex, n) for n in names) and not any(re.fullmatch(regex, n) for n in others)
     except re.error:
         return False
 

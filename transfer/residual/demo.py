@@ -3,7 +3,7 @@
     from transfer.residual.demo import residual_demo
     results = residual_demo(out_dir, target)  # target: littledog_actuators (its member dcmotor_friction)
     results["one_step_error"], results["open_loop_error_1s"], results["reduction_pct"]
-    print(summary(results))                   # two lines for the demo's output
+    summary(results)                          # two lines for the demo's output
 
 The caller composes the target (`make demo`: littledog_actuators) and passes it; the
 member `dcmotor_friction` is a LittleDog whose actuators are DC motors (MuJoCo's torque–speed line)
