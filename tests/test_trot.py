@@ -6,7 +6,7 @@ import pytest
 
 from robots.graph import load_robot
 from robots.legs import leg_fk, leg_ik
-from transfer.controllers.trot import TrotController
+from transfer.controllers.trot import TrotController, TrotGait
 
 PHASE_III_SPEED_M_S = 0.072  # DARPA Learning Locomotion Phase III metric (SEEDS.md)
 
@@ -120,3 +120,26 @@ def test_first_set_points_are_the_standing_pose(robot):
     ctrl = TrotController(graph, model)(np.zeros(1), data.qpos[None], data.qvel[None])[0]
     joints = [model.joint(model.actuator_trnid[i, 0]).name for i in range(model.nu)]
     np.testing.assert_allclose(ctrl, [graph.meta.nominal_angle(j) for j in joints], atol=1e-9)
+
+
+def test_foot_placement_shifts_the_feet_by_the_velocity_error(robot):
+    """Raibert placement: at rest after the ramp the feet go back by v* · stance time; a sideways drift moves them sideways."""
+    graph, model = robot
+    gait = TrotGait(placement_gain=1.0)
+    trot, open_loop = TrotController(graph, model, gait), TrotController(graph, model, TrotGait())
+    data = _reset(model)
+    qpos = np.repeat(data.qpos[None], 2, axis=0)
+    qvel = np.zeros((2, model.nv))
+    qvel[1, 1] = 0.05  # drifting left at 5 cm/s
+    time_s = np.full(2, 2 * trot.gait.ramp_s)
+    joints = [model.joint(model.actuator_trnid[i, 0]).name for i in range(model.nu)]
+    order = [[joints.index(j) for j in names] for names in trot.legs.joints]
+
+    def feet(ctrl):
+        return leg_fk(ctrl[:, order], trot.legs)
+
+    shift = feet(trot(time_s, qpos, qvel)) - feet(open_loop(time_s, qpos, qvel))
+    stance_s = trot.gait.duty * trot.period_s
+    np.testing.assert_allclose(shift[..., 0], -trot.walk_speed_m_s * stance_s, atol=1e-9)
+    np.testing.assert_allclose(shift[0, :, 1], 0.0, atol=1e-9)
+    np.testing.assert_allclose(shift[1, :, 1], 0.05 * stance_s, atol=1e-9)

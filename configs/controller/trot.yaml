@@ -1,7 +1,8 @@
 # The trot of transfer/controllers/trot.py for any legged robot: legs from the body graph,
-# feet on half-ellipses, closed-form leg IK, PD set-points, strides fed back on forward
-# speed. A size left null scales with the leg: LittleDog's (15 cm legs) 2.5 cm stride and
-# lift and 0.3 s cycle, times leg / 15 cm (the cycle times its square root).
+# feet on half-ellipses, closed-form leg IK, PD set-points, strides and foot placement fed
+# back on the base's velocity. A size left null scales with the leg: LittleDog's (15 cm
+# legs) 2.5 cm stride and lift and 0.3 s cycle, times leg / 15 cm (the cycle times its
+# square root).
 _target_: transfer.controllers.trot.TrotController
 gait:
   _target_: transfer.controllers.trot.TrotGait
@@ -13,3 +14,4 @@ gait:
   level_gain: 1.0        # roll/pitch levelling of foot heights
   heading_gain: 3.0      # yaw correction by differential stride
   speed_gain: 1.0        # stride feedback on forward speed (0: open loop)
+  placement_gain: 1.0    # foot placement on velocity error, Raibert-style (0: off)

@@ -21,6 +21,11 @@ Two small feedback terms keep it classic and readable: foot heights are offset b
 hip's height error from the trunk's roll and pitch (levelling), and the left and right
 strides differ in proportion to the yaw error from world +x (heading). The step length
 ramps up from zero over `ramp_s`, so the first call from the standing pose is smooth.
+Two optional velocity feedbacks (off in LittleDog's open-loop baseline, on in
+`controller=trot`): `speed_gain` scales the strides by the forward speed error, and
+`placement_gain` shifts every foot path by the velocity error times the stance time
+(Raibert's foot placement: too slow puts the feet further back, a sideways drift puts
+them sideways), which stops the crab walk of heavier robots.
 
 Vectorized: every argument has a leading env axis and all maths is numpy broadcasting, so
 one call serves many environments; the controller holds no state (time comes in).
@@ -82,6 +87,10 @@ class TrotGait:
     speed_gain: float = 0.0
     """Stride feedback on forward speed [-]: strides scale by 1 + gain · (v* − v) / v*, within [0, 2],
     v* = `WALK_FRACTION` of the no-slip speed. 0: open loop (LittleDog's baseline)."""
+    placement_gain: float = 0.0
+    """Foot placement on velocity error (Raibert) [-]: every foot path shifts by gain · (v − v_cmd) · stance
+    time in the base's heading frame (v_cmd = (v*, 0)), within ±L; forward error speeds or slows the body,
+    sideways error stops a crab walk. 0: off (LittleDog's baseline)."""
 
     def scaled(self, leg_length_m: float) -> TrotGait:
         """The gait with every size left None filled in for a leg of leg_length_m (module docstring)."""
@@ -189,13 +198,25 @@ class TrotController:
         if qpos.ndim != 2:
             raise ValueError(f"qpos must be (nenv, nq), got shape {qpos.shape}")
         time_s = np.broadcast_to(np.asarray(time_s, dtype=float), qpos.shape[:1])
-        if self.gait.speed_gain > 0 and self.walk_speed_m_s > 0:
+        g = self.gait
+        feedback_on = self.walk_speed_m_s > 0 and (g.speed_gain > 0 or g.placement_gain > 0)
+        if feedback_on:
             w, x, y, z = np.moveaxis(qpos[:, self._quat_adr : self._quat_adr + 4], -1, 0)
             yaw = np.arctan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
-            v = np.cos(yaw) * qvel[:, self._vel_adr] + np.sin(yaw) * qvel[:, self._vel_adr + 1]
-            feedback = np.clip(1.0 + self.gait.speed_gain * (1.0 - v / self.walk_speed_m_s), 0.0, 2.0)
+            vx, vy = qvel[:, self._vel_adr], qvel[:, self._vel_adr + 1]
+            v = np.cos(yaw) * vx + np.sin(yaw) * vy  # forward, in the heading frame
+            v_side = -np.sin(yaw) * vx + np.cos(yaw) * vy
+        if feedback_on and g.speed_gain > 0:
+            feedback = np.clip(1.0 + g.speed_gain * (1.0 - v / self.walk_speed_m_s), 0.0, 2.0)
             stride_scale = feedback if stride_scale is None else feedback * np.asarray(stride_scale)
-        q = leg_ik(self.foot_targets(time_s, qpos, stride_scale), self.legs)  # (nenv, n, 3)
+        targets = self.foot_targets(time_s, qpos, stride_scale)
+        if feedback_on and g.placement_gain > 0:
+            assert g.step_length_m is not None and g.period_s is not None
+            ramp = np.clip(time_s / g.ramp_s, 0.0, 1.0) if g.ramp_s > 0 else np.ones_like(time_s)
+            stance_s, reach = g.duty * g.period_s, g.step_length_m
+            shift = g.placement_gain * stance_s * np.stack([v - ramp * self.walk_speed_m_s, v_side], axis=-1)
+            targets[..., :2] += np.clip(shift, -reach, reach)[:, None, :]
+        q = leg_ik(targets, self.legs)  # (nenv, n, 3)
         ctrl = np.repeat(self._hold[None], qpos.shape[0], axis=0)
         ctrl[:, self._columns] = q.reshape(len(qpos), -1)
         return ctrl
