@@ -12,6 +12,8 @@ episodes: 10         # per member and method
 seed: 0
 nthread: null
 torch_threads: 1
+set: null            # ad-hoc Params on top of every target member's, after the training DR's draws of calibration,
+                     # and on the robot latency's jumps start from (set= wins, except over a jump)
 calibration:
   at_s: 3.0          # read the estimate this long into each episode [s]
   duration_s: 3.5

@@ -8,6 +8,7 @@ defaults:
 member: null                    # the target member whose Params are applied (name); null: the first
 seed: 0
 max_trials: 100
+set: null                       # ad-hoc Params on top of the member's (set= wins)
 maneuver:
   _target_: transfer.adapt.step_climb.StepClimb
   step_height_m: 0.06

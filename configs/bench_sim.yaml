@@ -8,6 +8,7 @@ steps: 100        # env steps per trial
 repeats: 5        # trials of each, alternating; the median is reported
 nthread: null     # null: all cores
 seed: 0
+set: null         # ad-hoc Params on top of the per-env randomization (set= wins)
 
 hydra:
   run:

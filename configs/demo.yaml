@@ -10,14 +10,19 @@ height_cm: 4.8       # Learning Locomotion Phase I obstacle height
 seed: 0              # board seed ("A" boards); other seeds are unseen boards
 duration_s: 20.0     # of the tour
 episodes: 10         # per member of the held-out target
-train_budget_s: 180  # the short DR training run [s]; 0 skips it
+methods: [dr, sysid, adaptive]   # the learned methods of the held-out table ([] : the trot alone)
+checkpoints: checkpoints/demo    # shipped policies: <checkpoints>/<robot>/<method> (relative to the project root)
+retrain: false       # true: train the methods here (about 15 minutes on 2 cores) instead of loading the shipped ones
+train_iterations: 200           # dr and sysid PPO iterations when training
 train_dr: littledog
-sysid: true          # record the target robot, identify it, train under dr=from_sysid (train_budget_s)
-adapt_budget_s: 180  # RMA teacher (adapt=rma) [s]; 0 skips the adaptive policy
-adapt_student_budget_s: 120  # its adaptation module (phase 2) [s]
+sysid: true          # record the target robot and identify it (the sysid method trains around it)
+adapt_iterations: 200           # RMA teacher (adapt=rma) iterations when training
+adapt_student_iterations: 150   # its adaptation module (phase 2)
 residual: true       # fit and score a residual on target logs (about 2 minutes)
 train_overrides: [num_envs=256, eval_every=20, eval_episodes=10]
 nthread: null
+set: null            # ad-hoc Params on the robot everywhere: the tour, the trainings (pinned after their DR's draws) and on
+                     # top of the held-out members (set= wins); the sysid and residual demos keep their own targets
 
 hydra:
   run:

@@ -14,6 +14,7 @@ runs: null          # or several: {name: run_dir, ...}
 seed: 0
 nthread: null
 torch_threads: 1    # policy inference on one thread (OpenMP spin threads starve the physics)
+set: null           # ad-hoc Params on top of every target member's own (set= wins): set={body/trunk/mass:'*1.2'}
 
 hydra:
   run:

@@ -1,6 +1,6 @@
 # s2r experiment hopper_dr: the seed's domain-randomization toy on the 1-D hopper (SEEDS.md)
-seed: 0              # headline run; seeds seed .. seed + num_seeds - 1 are averaged
-num_seeds: 20
+seed: 0              # first seed, shown on its own beside the statistics
+seeds: 200           # every figure is over seeds seed .. seed + seeds - 1 (~0.2 s of CPU each)
 
 source:
   narrow_traj: 30        # trajectories on the nominal terrain
@@ -18,6 +18,8 @@ target:                  # held-out terrain: one random draw from its own seed s
   eval_traj: 10          # extra target trajectories (random starts, source.steps long) for
   horizon: 500           #   one-step errors by contact mode and the error-vs-horizon curve
   stride: 25             #   rollouts start at every stride-th state
+  contact_horizon: 500   # contact protocol: open-loop windows of this many steps on the eval
+  contact_stride: 25     #   trajectories, every contact_stride-th start, those holding a touchdown
 
 hopper: {mass_kg: 1.0, stiffness_n_m: 200.0, damping_n_s_m: 5.0, gravity_m_s2: 9.81, dt_s: 0.002,
          vx_m_s: 1.5, liftoff_margin_m: 0.001}

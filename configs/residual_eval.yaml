@@ -6,6 +6,7 @@ defaults:
 model: null            # residual.pt of s2r residual fit (null: only the simulators without residual)
 logs: ???              # held-out target logs, not used for fitting
 identified: null       # identified.yaml of s2r sysid: adds the identified simulator
+set: null              # ad-hoc Params on top of every simulator the logs replay in (nominal, identified, residual; set= wins)
 horizon_s: 1.0         # open-loop window [s] (>= 1: the headline is at 1 s)
 stride_s: 0.25         # a window starts every stride_s of every episode
 contact_window: 2      # control steps either side of a touchdown / liftoff

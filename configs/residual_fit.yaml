@@ -6,6 +6,7 @@ defaults:
 logs: ???              # target logs to fit on (s2r rollout), e.g. [outputs/rollout/x/rollouts.mcap]
 identified: null       # identified.yaml of s2r sysid: fit against the identified simulator (null: nominal)
 out: null              # the model file; null: <run dir>/residual.pt
+set: null              # ad-hoc Params of the simulator the logs replay in, on top of identified= (set= wins); the model keeps them
 net:
   kind: mlp            # mlp (all joints at once) | graph (one module shared by every joint, any joint count)
   features: null       # null: the kind's default (transfer/residual/features.py); add dctrl for delays

@@ -13,6 +13,7 @@ out: null             # the log; null: <run dir>/rollouts.mcap
 overwrite: false      # replace an existing out= (else the run refuses it and writes nothing)
 seed: 0
 nthread: null
+set: null             # ad-hoc Params on top of every member's own (set= wins; logged with them)
 noise:                # Gaussian sensor noise on the logged qpos / qvel (truth stays in the sim)
   qpos_std: 0.0       # [rad], [m]
   qvel_std: 0.0       # [rad/s], [m/s]
@@ -20,6 +21,7 @@ log:                  # transfer.logs.LogWriter options
   float_dtype: float32   # float64 doubles the file (sim data compresses poorly)
   flush_every_s: 1.0     # data per chunk: the most a killed recorder loses [s]
   view_hz: 50.0          # Foxglove JSON channels; 0: none
+  foxglove_3d: true      # the model attached, /s2r/scene and /s2r/tf for Foxglove's 3D panel (at view_hz); false: none
 
 hydra:
   run:

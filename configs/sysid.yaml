@@ -18,6 +18,8 @@ max_iters: 30         # Levenberg-Marquardt iterations per fit
 rounds: 8             # at most: round 0 from nominal on a few windows, then every window until stable
 seed: 0
 nthread: null         # rollout threads; null: all cores
+set: null             # ad-hoc Params written into the model the windows replay in: the nominal a fit starts from
+                      # and the value of every Param not fitted (trajectory and delay; the regressor reads masses from the logs)
 report: true          # mujoco.sysid's HTML report of a few windows (sysid_report/report.html)
 to_dr:                # the DR config written beside identified.yaml (dr=from_sysid reads the same)
   width: 2.0

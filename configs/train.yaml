@@ -20,6 +20,7 @@ walk_success_rate: 0.9     # time_to_walk_s: first time nominal success reaches 
 history_len: 0             # >0 adds the `history` observation group (adaptation)
 residual: null             # residual.pt of s2r residual fit: train in MuJoCo + the gated residual
 resume: false              # continue from the latest checkpoint in run_dir
+set: null                  # ad-hoc Params pinned in every env after the DR's draws (set= wins), and in the nominal checks
 seed: 0
 nthread: null
 torch_threads: 1          # 1: torch's OpenMP threads would spin against the physics threads

@@ -15,6 +15,9 @@ teacher's head frozen, acts on its own ẑ and learns to regress the teacher's l
 the privileged vector from the history alone. The student is saved in `run_dir`
 (`model_<it>.pt`, `policy.json` with `adapt`, `history_len` and the privileged layout),
 so `s2r eval run=run_dir` evaluates it as the method `adaptive`.
+Both phases write their chunks' nominal checks as TensorBoard scalars
+(`policies.tb_scalars`) beside rsl_rl's: the teacher's in `run_dir/teacher`, the
+student's in `run_dir`.
 
 results.json: the teacher's training results (`teacher`) and phase 2's
 (`student`: iterations, wall time, final latent loss and Param RMSE, nominal success);
@@ -36,6 +39,7 @@ from omegaconf import DictConfig, OmegaConf
 from policies.checkpoints import completed_iterations, load_checkpoint
 from policies.controller import PolicyController
 from policies.nominal import evaluate_nominal
+from policies.tb_scalars import write_chunk
 from policies.training import (
     TrainBudget,
     WalkCheck,
@@ -148,11 +152,12 @@ def _phase2(runner, env, graph, task, out: Path, student: dict, walk: WalkCheck,
         losses = dict(runner.alg.last_losses)
         actor = runner.get_inference_policy()
         ev = evaluate_nominal(graph, lambda g, m, a=actor: PolicyController(g, m, a, task, walk.command, history_len),
-                              walk.episodes, walk.duration_s, seed, walk.min_speed_cm_s)
+                              walk.episodes, walk.duration_s, seed, walk.min_speed_cm_s, walk.params)
         runner.alg.train_mode()
         wall = time.perf_counter() - t0
         row = {"iteration": completed_iterations(runner), "wall_time_s": wall, **ev, **losses}
         history.append(row)
+        write_chunk(runner, row)
         log.info(f"student it {row['iteration']:5d}  latent loss {losses.get('latent', float('nan')):.4f}  Param RMSE "
               f"{losses.get('param_rmse', float('nan')):.3f}  nominal success {ev['success_rate']:4.0%}  speed "
               f"{ev['speed_cm_s']:5.2f} cm/s  elapsed {wall:5.0f} s")

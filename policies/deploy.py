@@ -3,6 +3,7 @@
     method = from_run("outputs/train/A", target)     # Method("dr", ...) for a dr=wide run
     recorded_method(json.loads(Path("outputs/train/A/policy.json").read_text()))   # 'dr'
     run_of_robot("multirun/train/S", "go1")          # the go1 run of a sweep `s2r train -m robot=...`
+    policy(graph, model, run="outputs/train/A")      # its controller (configs/controller/policy.yaml)
 
 A run records its method in `policy.json` when it trains (`method`: `adaptive` for a
 student of `s2r train adapt=...`, `sysid` under `dr=from_sysid`, `none` without DR,
@@ -20,6 +21,8 @@ from transfer.targets import Target
 
 DR_METHODS = {"none": "none", "from_sysid": "sysid"}
 """DR config name -> method name where it is not `dr`."""
+POLICY_TARGET = "policies.deploy.policy"
+"""The `_target_` of configs/controller/policy.yaml."""
 
 
 def recorded_method(info: dict) -> str:
@@ -42,14 +45,37 @@ def task_of(info: dict):
 
 def from_run(run_dir: Path, target: Target, name: str | None = None) -> Method:
     """The deployed policy of a run (best.pt, else the newest checkpoint) at the target's command speed."""
+    info, make = _deployed(Path(run_dir), target.command_speed_cm_s)
+    return Method(name or recorded_method(info), make)
+
+
+def policy(graph, model, run: str | Path | None = None, command_speed_cm_s: float = 10.0):
+    """A run's deployed policy as a controller, `(time, qpos, qvel) -> set-points`: `controller=policy run=DIR`.
+
+    configs/controller/policy.yaml builds it for every app that takes a controller; run may
+    be a sweep of `s2r train -m robot=...` (its run of graph's robot is taken).
+
+    Raises:
+        UserError: no run given, no such directory, not a run (of this robot).
+    """
+    if run is None or not str(run).strip():
+        raise UserError("controller=policy needs run=DIR: the run directory of `s2r train` (outputs/train/<dir>)")
+    path = Path(str(run))
+    if not path.is_dir():
+        raise UserError(f"run={run}: no such directory; give the run directory of `s2r train` (outputs/train/<dir>)")
+    _, make = _deployed(run_of_robot(path, graph.name), command_speed_cm_s)
+    return make(graph, model)
+
+
+def _deployed(run_dir: Path, command_speed_cm_s: float):
+    """(the run's policy.json, a (graph, model) -> PolicyController factory at that forward speed)."""
     from policies.controller import PolicyController, load_actor
 
-    actor, info = load_actor(Path(run_dir))
+    actor, info = load_actor(run_dir)
     task = task_of(info)
-    command = (target.command_speed_cm_s / 100.0, 0.0)
+    command = (float(command_speed_cm_s) / 100.0, 0.0)
     history_len = int(info.get("history_len", 0))
-    return Method(name or recorded_method(info),
-                  lambda graph, model: PolicyController(graph, model, actor, task, command, history_len))
+    return info, lambda graph, model: PolicyController(graph, model, actor, task, command, history_len)
 
 
 def run_of_robot(path: Path, robot: str) -> Path:

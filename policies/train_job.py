@@ -1,6 +1,6 @@
 """What `s2r train` runs, from its composed config: the env, the runner, the loop (`transfer/apps/train.py`).
 
-    env = build_env(cfg, graph, seed)      # LocomotionEnv under cfg's task, DR, terrain, residual
+    env = build_env(cfg, graph, seed)      # LocomotionEnv under cfg's task, DR, terrain, residual, set=
     results = train_run(cfg, out)          # PPO or SAC (cfg.policy), or RMA (cfg.adapt)
 """
 
@@ -25,10 +25,11 @@ from policies.training import (
     train_cfg,
 )
 from robots.graph import load_robot
-from transfer.config_nodes import terrain_spec, to_dict
+from transfer.config_nodes import parameter_set, terrain_spec, to_dict
 from transfer.dr import build_dr
 from transfer.env import LocomotionEnv
 from transfer.scale import RobotScale
+from transfer.sim import pinned, read_set
 
 log = logging.getLogger(__name__)
 
@@ -39,24 +40,26 @@ def walk_task(cfg: DictConfig, graph):
 
 
 def walk_check(cfg: DictConfig, graph, **kwargs) -> WalkCheck:
-    """The nominal walking check of the config, sized for the robot (`WalkCheck.scaled`)."""
-    return WalkCheck(int(cfg.eval_episodes), float(cfg.eval_duration_s), tuple(cfg.walk_command),
-                     float(cfg.walk_success_rate), **kwargs).scaled(RobotScale.of(graph))
+    """The nominal walking check of the config (under its `set=`), sized for the robot (`WalkCheck.scaled`)."""
+    return WalkCheck(cfg.eval_episodes, cfg.eval_duration_s, tuple(cfg.walk_command), cfg.walk_success_rate,
+                     params=parameter_set(cfg), **kwargs).scaled(RobotScale.of(graph))
 
 
 def build_env(cfg: DictConfig, graph, seed: int) -> LocomotionEnv:
+    """The training env of cfg; `set=` is pinned after the DR's draws in every environment (`transfer.sim.pinned`)."""
     task = walk_task(cfg, graph)
     dr = build_dr(cfg.dr, scale=RobotScale.of(graph))
     terrain = terrain_spec(cfg)
     boards = None
     boards_term = dr.terrain()
     if boards_term is not None:
-        boards = boards_term.sample_boards(int(cfg.num_envs), np.random.default_rng(seed))
+        boards = boards_term.sample_boards(cfg.num_envs, np.random.default_rng(seed))
     elif terrain is not None:
         boards = terrain
-    return LocomotionEnv(graph, task, int(cfg.num_envs), dr=dr, terrain=boards, seed=seed,
-                         nthread=cfg.nthread, history_len=int(cfg.history_len), step_hooks=_residual(cfg),
-                         final_obs=off_policy(train_cfg(cfg)))
+    pset = parameter_set(cfg)
+    return LocomotionEnv(graph, task, cfg.num_envs, dr=dr, terrain=boards, seed=seed,
+                         nthread=cfg.nthread, history_len=cfg.history_len, step_hooks=_residual(cfg),
+                         final_obs=off_policy(train_cfg(cfg)), reset_hooks=(pinned(pset),) if pset else ())
 
 
 def _residual(cfg: DictConfig) -> tuple:
@@ -74,9 +77,9 @@ def train_run(cfg: DictConfig, out: Path) -> dict:
         from policies.adapt_train import train_adaptive
 
         return train_adaptive(cfg, out)
-    seed = int(cfg.seed)
+    seed = cfg.seed
     torch.manual_seed(seed)
-    torch.set_num_threads(int(cfg.torch_threads))
+    torch.set_num_threads(cfg.torch_threads)
     graph = load_robot(cfg.robot.name)
     env = build_env(cfg, graph, seed)
     task_cfg = to_dict(cfg.task)
@@ -85,8 +88,7 @@ def train_run(cfg: DictConfig, out: Path) -> dict:
         ckpt = latest_checkpoint(out)
         load_checkpoint(runner, ckpt)
         log.info(f"resumed from {ckpt.name} at iteration {completed_iterations(runner)}")
-    budget = TrainBudget(int(cfg.max_iterations), float(cfg.time_budget_s), int(cfg.eval_every),
-                         float(cfg.max_diverged_fraction))
+    budget = TrainBudget(cfg.max_iterations, cfg.time_budget_s, cfg.eval_every, cfg.max_diverged_fraction)
     result = train(runner, env, graph, env.task, out, budget, walk_check(cfg, graph), seed)
-    return {"robot": graph.name, "dr": cfg.dr_name, **result}
+    return {"robot": graph.name, "dr": cfg.dr_name, "set": read_set(env.sim, parameter_set(cfg)), **result}
 

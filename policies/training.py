@@ -9,6 +9,9 @@ the best nominal success so far (ties: the later one) is kept as `best.pt`, whic
 evaluation and export deploy; PPO can degrade late, and the held-out targets are never
 used to choose it. rsl_rl's own
 per-iteration report is redirected to `rsl_rl.log` in the run directory.
+The chunk's checks (nominal success and speed, curriculum level, time to walk) also go
+to TensorBoard as `s2r/...` scalars beside rsl_rl's, in the run directory
+(`policies.tb_scalars`).
 
 If the env's DR has a curriculum (`transfer.dr.Curriculum`), training starts at its
 level 0; after each chunk the level is updated with the chunk's no-fall rate,
@@ -30,7 +33,7 @@ import dataclasses
 import json
 import logging
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -41,8 +44,10 @@ from policies.checkpoints import TrainState, completed_iterations, make_saves_at
 from policies.controller import PolicyController
 from policies.deploy import recorded_method
 from policies.nominal import WALK_SPEED_CM_S, evaluate_nominal
+from policies.tb_scalars import write_chunk
 from robots.errors import UserError
 from transfer.files import write_json
+from transfer.parameter_set import ParameterSet
 
 log = logging.getLogger(__name__)
 
@@ -66,6 +71,8 @@ class WalkCheck:
     stop_when_walking: bool = False
     min_speed_cm_s: float = WALK_SPEED_CM_S
     """An episode walks at this forward speed or faster (`policies.nominal`)."""
+    params: ParameterSet = field(default_factory=ParameterSet)
+    """Applied to every episode of the check: the `set=` the policy trains under."""
 
     def scaled(self, scale) -> WalkCheck:
         """The check for a robot of `transfer.scale.RobotScale` scale: command and speed × sqrt(length)."""
@@ -148,7 +155,7 @@ def train(runner, env, graph, task, out: Path, budget: TrainBudget, walk: WalkCh
         ended, diverged = env.episodes_ended - ended, env.episodes_diverged - diverged
         actor = runner.get_inference_policy()
         ev = evaluate_nominal(graph, lambda g, m, a=actor: PolicyController(g, m, a, task, walk.command),
-                              walk.episodes, walk.duration_s, seed, walk.min_speed_cm_s)
+                              walk.episodes, walk.duration_s, seed, walk.min_speed_cm_s, walk.params)
         runner.alg.train_mode()
         wall = wall0 + time.perf_counter() - t0
         it = completed_iterations(runner)
@@ -170,6 +177,7 @@ def train(runner, env, graph, task, out: Path, budget: TrainBudget, walk: WalkCh
             state.time_to_walk_s = wall
         state.wall_time_s = wall
         state.save(out)
+        write_chunk(runner, row, state.time_to_walk_s)
         write_json(out / "results.json", {**header, **_result(state, it, steps_per_it), "complete": False})
         done = max((it - start_it) / budget.max_iterations, (wall - wall0) / budget.time_budget_s)
         cur = "" if curriculum is None else (f"  no-fall {row['train_no_fall']:4.0%}  "

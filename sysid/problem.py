@@ -12,6 +12,11 @@ and the windows the trajectory methods replay (short, each started from a logged
 a log of another robot, a missing signal, a Param that names nothing or cannot be
 fitted, two addresses naming one element, a log too short, all one-line UserErrors.
 
+`values` (the `set=` of `s2r sysid`) is written into that model before anything reads it:
+the nominal values a fit starts from and its priors are centred on, and the value of
+every Param not fitted. The regressor reads the robot's structure from the spec, which
+`values` leave alone.
+
 `noise` is the sensor noise the residual is weighted by (1/std per signal); the size of
 the intervals does not depend on it, since the residual variance is re-estimated from
 the fit, but the balance between positions and velocities does.
@@ -30,6 +35,7 @@ from robots.graph import BodyGraph
 from sysid import data
 from sysid.data import Window
 from sysid.params import FitParam, fit_params
+from transfer.parameter_set import ParameterSet
 from transfer.rollouts import Episode
 
 
@@ -106,6 +112,7 @@ def build_problem(
     noise: Noise = Noise(),
     max_windows: int | None = None,
     needs: Sequence[str] = (),
+    values: ParameterSet | None = None,
 ) -> SysidProblem:
     """Check the logs and the Params against the robot; the one place input is validated.
 
@@ -118,6 +125,7 @@ def build_problem(
         noise: sensor noise standard deviations, for weighting.
         max_windows: keep at most this many windows, spread evenly (runtime).
         needs: signals a method needs beyond time, qpos, qvel, ctrl (`actuator_force`).
+        values: Params written into the replay model first (see the module docstring).
 
     Raises:
         UserError: any input that does not fit (see the module docstring).
@@ -133,6 +141,10 @@ def build_problem(
             raise UserError(f"logs[{i}] is a log of robot {ep.meta.robot!r}, not {graph.name!r}; "
                             f"run with robot={ep.meta.robot}")
     model, spec = data.model_for(graph, episodes)
+    if values:
+        for param, v in values.resolved(model):
+            param.write_model(model, v)
+        mujoco.mj_setConst(model, mujoco.MjData(model))
     checked = tuple(data.checked(ep, graph, model, i, needs) for i, ep in enumerate(episodes))
     steps = {data.substeps(ep, model) for ep in checked}
     if len(steps) > 1:

@@ -352,24 +352,27 @@ def test_sysid_of_one_param_under_misspecification_is_a_misfit_not_identified(tm
 
 # --- 10, 11. sizes, durations and required values ----------------------------------------------
 @pytest.mark.parametrize("key,value,fragment", [
-    ("num_envs", "abc", "is not a whole number"), ("num_envs", 0, "out of range"), ("num_envs", -3, "out of range"),
-    ("num_envs", "10**9", "is not a whole number"), ("num_envs", 10**9, "<= 65536"),
-    ("num_envs", 2.5, "is not a whole number"), ("duration_s", "abc", "is not a number"),
+    ("num_envs", "abc", "expected an integer"), ("num_envs", 0, "out of range"), ("num_envs", -3, "out of range"),
+    ("num_envs", "10**9", "expected an integer"), ("num_envs", 10**9, "<= 65536"),
+    ("num_envs", 2.5, "expected an integer"), ("num_envs", 16.0, "expected an integer"),
+    ("duration_s", "abc", "expected a number"),
     ("duration_s", 0, "must be > 0"), ("duration_s", -1, "must be > 0"), ("episodes", 0, "must be >= 1"),
-    ("eval_every", 0, "must be >= 1"), ("max_iterations", 0, "must be >= 1"), ("num_envs", True, "whole number"),
+    ("eval_every", 0, "must be >= 1"), ("max_iterations", 0, "must be >= 1"), ("num_envs", True, "expected an integer"),
 ])
 def test_config_values_are_checked(key, value, fragment):
     with pytest.raises(UserError, match=key) as err:
         check_value(key, value, RULES[key])
     assert fragment in str(err.value)
-    check_value(key, None, RULES[key])  # None: the app's default
+    with pytest.raises(UserError, match=f"{key}=null: expected"):  # null only where it means the default
+        check_value(key, None, RULES[key])
+    check_value("nthread", None, RULES["nthread"])
 
 
 @pytest.mark.parametrize("args,fragments", [
-    (["run", "num_envs=abc"], ["num_envs='abc' is not a whole number"]),
-    (["run", "num_envs=2.5"], ["num_envs=2.5 is not a whole number"]),
+    (["run", "num_envs=abc"], ["num_envs=abc: expected an integer"]),
+    (["run", "num_envs=2.5"], ["num_envs=2.5: expected an integer"]),
     (["export"], ["run is required: give run=..."]),
-    (["train", "max_iterations=0"], ["max_iterations=0 is out of range"]),
+    (["train", "max_iterations=0"], ["max_iterations=0: out of range"]),
 ])
 def test_bad_values_on_the_command_line_are_one_line(tmp_path, args, fragments):
     one_line(s2r(*args, cwd=tmp_path), *fragments)

@@ -1,20 +1,33 @@
-"""The seed's hopper and its DR experiment: physics truth, the delta model, the app end to end."""
+"""The seed's hopper and its DR experiment: physics truth, the delta models, statistics over seeds, the app."""
 
 import json
+import math
 
 import numpy as np
 import pytest
+from scipy import stats
 
 from robots.errors import UserError
-from transfer.apps.hopper_dr import DRSetup, run_experiment
+from transfer.apps.hopper_dr import DRSetup, run_experiment, run_seed, run_seeds
 from transfer.delta_models import LinearDeltaModel, Persistence, one_step_error, recursive_error, rollout
+from transfer.hopper_contact import (
+    IgnoresTerrain,
+    SwitchedDeltaModel,
+    terrain_rollout,
+    touchdown_windows,
+    window_error,
+)
 from transfer.hopper_model import HopperParams, energy_j, simulate, sine_batch
 from transfer.terrain import SineTerrain
 
 P = HopperParams()
 PUBLISHED = {"narrow_error_m": 0.3298, "wide_error_m": 0.2982}
-TINY = DRSetup(narrow_traj=4, wide_terrains=2, wide_traj_per_terrain=2, steps=300, target_steps=100,
-               eval_traj=2, horizon=100, stride=50)
+# 700 steps: every start of the source ranges touches down (the longest first flight is ~630 steps)
+TINY = DRSetup(narrow_traj=4, wide_terrains=2, wide_traj_per_terrain=2, steps=700, target_steps=100,
+               eval_traj=2, horizon=100, stride=50, contact_horizon=300, contact_stride=50)
+TINY_CLI = ["source.narrow_traj=4", "source.wide_terrains=2", "source.wide_traj_per_terrain=2", "source.steps=700",
+            "target.steps=100", "target.eval_traj=2", "target.horizon=100", "target.stride=50",
+            "target.contact_horizon=300", "target.contact_stride=50"]
 
 
 def flat(height):
@@ -129,24 +142,84 @@ def test_same_seed_same_results_and_seeds_differ():
     b, _ = run_experiment(TINY, 3, 2, PUBLISHED)
     assert json.dumps(a, default=str) == json.dumps(b, default=str)
     c, _ = run_experiment(TINY, 4, 1, PUBLISHED)
-    assert c["narrow_error_m"] != a["narrow_error_m"]
-    assert c["narrow_error_m"] == a["narrow_error_m_per_seed"][1]  # seed 4 is a's second seed
+    assert c["single_run"]["narrow_error_m"] != a["single_run"]["narrow_error_m"]
+    assert c["single_run"]["narrow_error_m"] == a["narrow_error_m_per_seed"][1]  # seed 4 is a's second seed
+    assert c["single_run"]["contact_wide_error_m"] == a["contact_wide_error_m_per_seed"][1]
 
 
-def test_app_end_to_end_writes_results(tmp_path):
+def test_batched_seeds_equal_one_seed_at_a_time():
+    batch = run_seeds(TINY, [5, 6, 7])
+    for run in batch:
+        alone = run_seed(TINY, run.seed)
+        assert alone.rollout_error_m == run.rollout_error_m and alone.contact_error_m == run.contact_error_m
+        np.testing.assert_array_equal(alone.truth.states, run.truth.states)
+        for m, model in alone.contact_models.items():
+            np.testing.assert_array_equal(model.stance, run.contact_models[m].stance)
+
+
+def _inside(ci, value):
+    return ci[0] <= value <= ci[1]
+
+
+@pytest.mark.parametrize("prefix", ["", "contact_"])
+def test_results_over_seeds_are_consistent_with_the_per_seed_errors(prefix):
+    res, head = run_experiment(TINY, 0, 6, PUBLISHED)
+    narrow = np.array(res[f"{prefix}narrow_error_m_per_seed"])
+    wide = np.array(res[f"{prefix}wide_error_m_per_seed"])
+    assert res["seeds"] == len(narrow) == len(wide) == 6 == res[f"{prefix}pairs"]
+    assert res["seed_ids"] == list(range(6)) and head.seed == res["seed"] == res["single_run"]["seed"] == 0
+    assert res[f"{prefix}narrow_error_m"] == pytest.approx(narrow.mean())
+    assert res[f"{prefix}wide_error_m"] == pytest.approx(wide.mean())
+    assert res[f"{prefix}wide_minus_narrow_m"] == pytest.approx((wide - narrow).mean())
+    assert res[f"{prefix}wide_wins"] == np.count_nonzero(wide < narrow)
+    assert res[f"{prefix}wide_wins_share"] == np.mean(wide < narrow)
+    for key in ("narrow_error_m", "wide_error_m", "wide_minus_narrow_m", "wide_wins_share"):
+        assert _inside(res[f"{prefix}{key}_ci"], res[f"{prefix}{key}"]), key
+    untied = wide != narrow
+    assert res[f"{prefix}sign_test_p"] == pytest.approx(
+        stats.binomtest(int(np.count_nonzero(wide < narrow)), int(untied.sum())).pvalue)
+    assert res[f"{prefix}wilcoxon_p"] == pytest.approx(stats.wilcoxon(wide[untied] - narrow[untied]).pvalue)
+    one = res["single_run"]
+    assert one[f"{prefix}narrow_error_m"] == narrow[0] and one[f"{prefix}wide_error_m"] == wide[0]
+
+
+def test_contact_protocol_scores_windows_that_touch_down():
+    res, head = run_experiment(TINY, 0, 2, PUBLISHED)
+    runs = run_seeds(TINY, [0, 1])
+    assert res["contact_windows_per_seed"] == [r.contact_windows for r in runs] and all(r.contact_windows for r in runs)
+    assert 0.0 < res["contact_stance_fraction"] < 1.0
+    persistence = [r.contact_error_m["persistence"] for r in runs]
+    assert res["contact_persistence_error_m"] == pytest.approx(np.mean(persistence))
+    lin = res["contact_linear"]
+    np.testing.assert_array_equal(lin["narrow_error_m_per_seed"], [r.contact_error_m["narrow"] for r in runs])
+    assert lin["wide_wins"] == sum(r.contact_error_m["wide"] < r.contact_error_m["narrow"] for r in runs)
+    assert set(res["one_step_error_m"]) == {"narrow", "wide", "persistence", "contact_narrow", "contact_wide"}
+
+
+def test_app_end_to_end_writes_results(tmp_path, capsys):
     from transfer.cli import main
 
-    main(["experiment", "hopper_dr", "num_seeds=2", "source.narrow_traj=4", "source.wide_terrains=2",
-          "source.wide_traj_per_terrain=2", "source.steps=300", "target.steps=100", "target.eval_traj=2",
-          "target.horizon=100", "target.stride=50", f"hydra.run.dir={tmp_path}"])
+    main(["experiment", "hopper_dr", "seeds=3", *TINY_CLI, f"hydra.run.dir={tmp_path}"])
     res = json.loads((tmp_path / "results.json").read_text())
-    for key in ("narrow_error_m", "wide_error_m", "published_narrow_error_m", "published_wide_error_m",
-                "narrow_error_m_per_seed", "wide_error_m_per_seed", "fraction_wide_better",
-                "one_step_error_m", "one_step_velocity_error_m_s"):
-        assert key in res
-    assert res["published_narrow_error_m"] == 0.3298 and len(res["wide_error_m_per_seed"]) == 2
+    for key in ("narrow_error_m", "wide_error_m", "narrow_error_m_ci", "wide_error_m_ci", "wide_wins_share",
+                "wide_wins_share_ci", "sign_test_p", "wilcoxon_p", "seeds", "published_narrow_error_m",
+                "published_wide_error_m", "narrow_error_m_per_seed", "wide_error_m_per_seed", "single_run",
+                "contact_narrow_error_m", "contact_wide_error_m", "contact_narrow_error_m_ci",
+                "contact_wide_error_m_ci", "contact_wide_wins_share", "contact_wide_wins_share_ci",
+                "contact_sign_test_p", "contact_wilcoxon_p", "one_step_error_m", "one_step_velocity_error_m_s"):
+        assert key in res, key
+    assert res["published_narrow_error_m"] == 0.3298 and res["seeds"] == 3 and len(res["wide_error_m_per_seed"]) == 3
     assert set(res["one_step_error_m"]["narrow"]) == {"all", "stance", "flight"}
-    assert (tmp_path / "error_vs_horizon.png").exists() and (tmp_path / "trajectories.png").exists()
+    for png in ("error_vs_horizon.png", "trajectories.png", "seeds.png"):
+        assert (tmp_path / png).exists()
+    out = capsys.readouterr().out
+    assert f"sign test p = {res['sign_test_p']:.3g}" in out and f"{res['contact_wide_wins']:3d}/3" in out
+    verdicts = [line for line in out.splitlines() if line.startswith("=>")]
+    assert len(verdicts) == 3
+    sign_p = (res["sign_test_p"], res["contact_sign_test_p"], res["contact_linear"]["sign_test_p"])
+    for line, p in zip(verdicts, sign_p):
+        # the printed verdict is the sign test's: a direction only where it rejects at 5 %
+        assert ("no difference detected" in line) == (p >= 0.05)
 
 
 def test_unequal_sources_are_a_one_line_error(tmp_path, capsys):
@@ -156,5 +229,69 @@ def test_unequal_sources_are_a_one_line_error(tmp_path, capsys):
         main(["experiment", "hopper_dr", "source.wide_terrains=5", f"hydra.run.dir={tmp_path}"])
     assert exit_.value.code == 1
     assert "same number of transitions" in capsys.readouterr().err
-    with pytest.raises(UserError, match="num_seeds=0"):
+    with pytest.raises(UserError, match="seeds=0"):
         run_experiment(TINY, 0, 0, PUBLISHED)
+    for bad in ("seeds=0", "seeds=abc"):
+        with pytest.raises(SystemExit):
+            main(["experiment", "hopper_dr", bad, f"hydra.run.dir={tmp_path / bad}"])
+        assert "seeds=" in capsys.readouterr().err
+
+
+def test_sources_that_never_touch_down_are_a_user_error():
+    short = DRSetup(narrow_traj=2, wide_terrains=1, wide_traj_per_terrain=2, steps=150, target_steps=50,
+                    eval_traj=1, horizon=50, stride=50, contact_horizon=50, contact_stride=50)
+    with pytest.raises(UserError, match="source.steps=150 may be too short"):
+        run_seed(short, 0)
+
+
+def _flat_grounds(heights):
+    """One flat ground per trajectory, at heights[i]."""
+    h = np.asarray(heights, dtype=float)
+    return lambda x: np.broadcast_to(h, np.shape(x)).copy()
+
+
+def test_switched_model_recovers_the_hopper_on_flat_grounds():
+    # on flat ground with no liftoff margin the simulator's mode is exactly the model's z <= h,
+    # and both laws are affine in [z, ż, h, 1]: the fit recovers them
+    p = HopperParams(liftoff_margin_m=0.0)
+    h = np.linspace(-0.2, 0.2, 6)
+    roll = simulate(_flat_grounds(h), np.linspace(0.3, 0.6, 6), np.linspace(3.0, 5.5, 6), 1200, p)
+    heights = np.broadcast_to(h[:, None], roll.x.shape)
+    assert 0.1 < roll.contact.mean() < 0.9
+    s, s_next = roll.states[:, :-1].reshape(-1, 2), roll.states[:, 1:].reshape(-1, 2)
+    model = SwitchedDeltaModel.fit(s, s_next, heights[:, :-1].reshape(-1))
+    dt, k, b, g = p.dt_s, p.stiffness_n_m / p.mass_kg, p.damping_n_s_m / p.mass_kg, p.gravity_m_s2
+    np.testing.assert_allclose(model.flight, [[0, 0], [dt, 0], [0, 0], [0, -g * dt]], atol=1e-10)
+    np.testing.assert_allclose(model.stance, [[0, -k * dt], [dt, -b * dt], [0, k * dt], [0, -g * dt]],
+                               atol=1e-10)
+    pred = terrain_rollout(model, roll.states[:, 0], heights[:, :-1])
+    np.testing.assert_allclose(pred, roll.states, atol=1e-8)
+    # a perfect model scores ~0 on the contact windows; persistence scores the hand-computed drift
+    chosen = touchdown_windows(roll.contact, 200, 100)
+    assert window_error(model, roll.states, heights, chosen, 200, 100) < 1e-8
+    traj, start = np.nonzero(chosen)
+    j = start * 100
+    hand = np.mean([np.abs(roll.states[i, s0 + 1:s0 + 201, 0] - roll.states[i, s0, 0]).mean()
+                    for i, s0 in zip(traj, j)])
+    assert window_error(IgnoresTerrain(Persistence()), roll.states, heights, chosen, 200, 100) == pytest.approx(hand)
+
+
+def test_switched_model_needs_both_modes():
+    roll = simulate(flat(-10.0), np.linspace(0.3, 0.6, 3), np.full(3, 3.0), 200)
+    s, s_next, _ = roll.transitions()
+    with pytest.raises(ValueError, match="0 stance transitions"):
+        SwitchedDeltaModel.fit(s, s_next, np.full(len(s), -10.0))
+    with pytest.raises(ValueError, match="heights"):
+        SwitchedDeltaModel.fit(s, s_next, np.zeros(3))
+
+
+def test_touchdown_windows_pick_the_windows_that_land():
+    contact = np.zeros((2, 10), dtype=bool)
+    contact[0, 4:7] = True   # touchdown at transition 4
+    contact[1, :3] = True    # in stance from the start: a touchdown at 0, none later
+    chosen = touchdown_windows(contact, horizon=3, stride=2)  # starts 0, 2, 4, 6 (windows j .. j + 2)
+    np.testing.assert_array_equal(chosen, [[False, True, True, False], [True, False, False, False]])
+    with pytest.raises(ValueError, match="horizon 11"):
+        touchdown_windows(contact, horizon=11, stride=1)
+    assert math.isnan(window_error(IgnoresTerrain(Persistence()), np.zeros((2, 11, 2)), np.zeros((2, 11)),
+                                   np.zeros((2, 4), dtype=bool), 3, 2))

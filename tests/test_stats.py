@@ -1,12 +1,20 @@
 """Intervals and tests against closed forms, scipy and published values; seeds reproduce."""
 
+import itertools
 import math
 
 import numpy as np
 import pytest
 from scipy import stats
 
-from transfer.stats import bootstrap_mean_interval, compare_means, compare_rates, holm, wilson_interval
+from transfer.stats import (
+    bootstrap_mean_interval,
+    compare_means,
+    compare_paired,
+    compare_rates,
+    holm,
+    wilson_interval,
+)
 
 
 def _wilson_closed_form(s, n, z=1.959963984540054):
@@ -106,3 +114,95 @@ def test_holm_known_vector():
     assert holm([]) == []
     with_nan = holm([0.01, np.nan, 0.02])
     assert math.isnan(with_nan[1]) and with_nan[0] == pytest.approx(0.02) and with_nan[2] == pytest.approx(0.02)
+
+
+def _former_bootstrap(x, rng, confidence=0.95, n_boot=2000):
+    """The hand-written percentile bootstrap this module had before it called scipy."""
+    means = x[rng.integers(0, x.size, size=(n_boot, x.size))].mean(axis=1)
+    return tuple(np.quantile(means, [(1 - confidence) / 2, (1 + confidence) / 2]))
+
+
+def _former_permutation(x, y, rng, n_perm=10_000):
+    """The hand-written two-sided permutation test of |mean difference| this module had before."""
+    pooled = np.concatenate([x, y])
+    perm = rng.permuted(np.broadcast_to(pooled, (n_perm, pooled.size)), axis=1)
+    diff = np.abs(perm[:, : x.size].mean(axis=1) - perm[:, x.size:].mean(axis=1))
+    tol = 1e-9 * max(1.0, float(np.abs(pooled).max()))
+    return (1 + np.count_nonzero(diff >= abs(x.mean() - y.mean()) - tol)) / (1 + n_perm)
+
+
+@pytest.mark.parametrize("n", [1, 7, 20, 50, 200])
+def test_wilson_is_scipys_and_the_closed_form(n):
+    for s in range(n + 1):
+        ci = stats.binomtest(s, n).proportion_ci(method="wilson")
+        assert wilson_interval(s, n) == pytest.approx((ci.low, ci.high), abs=1e-15)
+        assert wilson_interval(s, n) == pytest.approx(_wilson_closed_form(s, n), abs=1e-12)
+
+
+def test_bootstrap_is_scipys_with_the_former_draws():
+    data = np.random.default_rng(2)
+    for x in (data.normal(5.0, 2.0, 20), data.exponential(1.0, 7), np.round(data.normal(0, 3, 40))):
+        new, old = np.random.default_rng(9), np.random.default_rng(9)
+        assert bootstrap_mean_interval(x, new) == pytest.approx(_former_bootstrap(x, old), abs=1e-12)
+        assert new.integers(1 << 30) == old.integers(1 << 30)  # the rng is left where it was before
+        ref = stats.bootstrap((x,), np.mean, n_resamples=2000, method="percentile", rng=np.random.default_rng(9))
+        assert bootstrap_mean_interval(x, np.random.default_rng(9)) == pytest.approx(
+            (ref.confidence_interval.low, ref.confidence_interval.high), abs=1e-12)
+
+
+def test_permutation_is_scipys_with_the_former_draws():
+    data = np.random.default_rng(4)
+    cases = [(data.normal(0, 1, 20), data.normal(0.5, 1, 20)), (data.normal(0, 1, 9), data.normal(0, 2, 17)),
+             (10.0 * data.integers(0, 2, 20), 10.0 * data.integers(0, 2, 20))]  # returns: many exact ties
+    for x, y in cases:
+        new, old = np.random.default_rng(1), np.random.default_rng(1)
+        assert compare_means(x, y, new) == _former_permutation(x, y, old)
+        assert new.integers(1 << 30) == old.integers(1 << 30)
+        ref = stats.permutation_test((x, y), lambda a, b, axis: np.abs(a.mean(axis) - b.mean(axis)),
+                                     alternative="greater", n_resamples=10_000, rng=np.random.default_rng(1))
+        assert compare_means(x, y, np.random.default_rng(1)) == ref.pvalue
+
+
+@pytest.mark.parametrize("sizes", [(4, 3), (1, 5), (5, 1), (1, 1)])
+def test_permutation_is_exact_when_the_splits_are_few(sizes):
+    data = np.random.default_rng(sum(sizes))
+    x, y = data.normal(0, 1, sizes[0]), data.normal(1, 1, sizes[1])
+    pooled, observed = np.concatenate([x, y]), abs(x.mean() - y.mean())
+    splits = [np.array(c) for c in itertools.combinations(range(pooled.size), x.size)]
+    null = [abs(pooled[c].mean() - np.delete(pooled, c).mean()) for c in splits]
+    exact = np.mean(np.array(null) >= observed * (1 - 1e-12))
+    rng = np.random.default_rng(0)
+    assert compare_means(x, y, rng) == pytest.approx(exact)
+    assert rng.integers(1 << 30) == np.random.default_rng(0).integers(1 << 30)  # nothing drawn
+
+
+def test_paired_comparison_matches_scipy():
+    data = np.random.default_rng(6)
+    a = data.normal(1.0, 0.2, 30)
+    b = a + data.normal(-0.05, 0.1, 30)
+    b[:3] = a[:3]  # three ties
+    a[5] = np.nan  # dropped with its pair
+    c = compare_paired(a, b, np.random.default_rng(0))
+    keep = np.isfinite(a)
+    x, y = a[keep], b[keep]
+    d = y - x
+    assert c.n == 29 and c.ties == 3 and c.b_lower == np.count_nonzero(d < 0)
+    assert c.b_lower_share == c.b_lower / 29
+    ci = stats.binomtest(c.b_lower, 29).proportion_ci(method="wilson")
+    assert c.b_lower_share_ci == pytest.approx((ci.low, ci.high))
+    assert c.sign_p == pytest.approx(stats.binomtest(c.b_lower, 26).pvalue)
+    assert c.wilcoxon_p == pytest.approx(stats.wilcoxon(d[d != 0]).pvalue)
+    assert c.mean_a == pytest.approx(x.mean()) and c.mean_diff == pytest.approx(d.mean())
+    for mean, ci_ in ((c.mean_a, c.mean_a_ci), (c.mean_b, c.mean_b_ci), (c.mean_diff, c.mean_diff_ci)):
+        assert ci_[0] < mean < ci_[1]
+    assert c == compare_paired(a, b, np.random.default_rng(0))
+
+
+def test_paired_comparison_degenerate_inputs():
+    same = compare_paired([1.0, 2.0], [1.0, 2.0], np.random.default_rng(0))
+    assert same.ties == 2 and same.b_lower == 0 and same.sign_p == 1.0 and same.wilcoxon_p == 1.0
+    empty = compare_paired([np.nan], [1.0], np.random.default_rng(0))
+    assert empty.n == 0 and math.isnan(empty.mean_a) and math.isnan(empty.b_lower_share)
+    assert empty.b_lower_share_ci == (0.0, 1.0)
+    with pytest.raises(ValueError, match="equal lengths, got 2 and 3"):
+        compare_paired([1.0, 2.0], [1.0, 2.0, 3.0], np.random.default_rng(0))

@@ -12,19 +12,25 @@
 
 Experiment subcommands take Hydra overrides (`key=value`, `-m`), write their resolved
 config and `results.json` into the run directory, and turn user mistakes (an unknown
-robot, a bad Param) into one line on stderr and exit status 1, without a traceback.
+robot, a bad Param, a misspelt key, a value of the wrong type: `transfer.apps.config_checks`)
+into one line on stderr and exit status 1, without a traceback. Every app that builds a
+simulation takes `set={addr: value}`: ad-hoc Params that win over the target's, the DR's.
 """
 
 from __future__ import annotations
 
 import os
 import sys
+import warnings
 from pathlib import Path
 
 from robots.errors import UserError, did_you_mean
 
 # offscreen rendering through EGL where the machine has it (set before mujoco loads)
 os.environ.setdefault("MUJOCO_GL", "egl")
+# configs/hydra/launcher/ray.yaml replaces the Ray plugin's `ray` on purpose (project defaults,
+# still checked against the plugin's schema): Hydra warns about that, four times per sweep
+warnings.filterwarnings("ignore", message=r"\s*'hydra/launcher/ray' is validated against ConfigStore schema")
 CONFIG_DIR = Path(__file__).resolve().parents[1] / "configs"
 
 # subcommand words -> (module whose `main()` is the Hydra app (its config: configs/<name>.yaml), what it does)
@@ -35,6 +41,7 @@ APPS: dict[tuple[str, ...], tuple[str, str]] = {
     ("train",): ("transfer.apps.train", "train a policy (PPO or SAC on rsl_rl; adapt=rma: teacher and student)"),
     ("export",): ("transfer.apps.export", "a trained policy as ONNX + TorchScript with deployment metadata"),
     ("rollout",): ("transfer.apps.rollout", "record a controller or excitation under a target to MCAP"),
+    ("play",): ("transfer.apps.play", "watch a policy run, a controller or a log: the viewer, or an mp4/GIF"),
     ("sysid",): ("transfer.apps.sysid_app", "identify Params from logs: values, 95% intervals, flags, a DR around them"),
     ("residual", "fit"): ("transfer.apps.residual_fit", "learn a gated residual dynamics model from target logs"),
     ("residual", "eval"): ("transfer.apps.residual_eval", "nominal / identified / sim + residual on held-out logs"),
@@ -103,7 +110,21 @@ def _run_app(words: tuple[str, ...], module: str, args: list[str]) -> None:
     _guard(lambda: _check_choices(args))
     app = importlib.import_module(module)
     sys.argv = [f"s2r {' '.join(words)}", *args]
-    _guard(app.main)
+    _guard(lambda: _composed(app.main, " ".join(words)))
+
+
+def _composed(main, command: str) -> None:
+    """Run a Hydra main; an override Hydra cannot compose (a misspelt key, bad syntax) is a UserError."""
+    from hydra.errors import ConfigCompositionException, OverrideParseException
+
+    from transfer.apps.config_checks import override_error
+
+    # Hydra prints its own errors over several lines and exits; this lets them reach the handler below
+    os.environ.setdefault("HYDRA_FULL_ERROR", "1")
+    try:
+        main()
+    except (ConfigCompositionException, OverrideParseException) as err:
+        raise UserError(override_error(err, command)) from None
 
 
 def _with_user_configs(args: list[str]) -> list[str]:

@@ -3,6 +3,7 @@
     to_dict(cfg.task)          # {} for None; a UserError for a non-mapping
     terrain_spec(cfg)          # None for flat ground
     parameter_set(cfg)         # the ParameterSet of set={addr: value}
+    set_values(cfg)            # its raw entries, for Target.with_set
     instantiate(cfg.controller, graph=g, model=m)   # a target's UserError stays one line
 
 Library code receives configs from the apps (which compose them) and reads them here.
@@ -27,6 +28,11 @@ def parameter_set(cfg: DictConfig):
     if not isinstance(raw, DictConfig):
         raise UserError(f"set={raw!r} is not a dict; write set={{body/trunk/mass:3.5}}")
     return ParameterSet.from_dict(to_dict(raw), name="set")
+
+
+def set_values(cfg: DictConfig) -> dict[str, Any]:
+    """The raw entries of `set={addr: value}` ({} if none), checked as a ParameterSet: for `Target.with_set`."""
+    return to_dict(cfg.get("set")) if parameter_set(cfg) else {}
 
 
 def to_dict(node) -> dict[str, Any]:

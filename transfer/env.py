@@ -19,7 +19,9 @@ Observation groups (`num_envs` rows each):
 
 `step_hooks` run after the DR's own on every control step: `s2r train residual=PATH`
 passes the gated torque of a `s2r residual fit` model (`transfer.residual.hook`), so the
-policy trains in MuJoCo + Δ. Without hooks the simulation is unchanged.
+policy trains in MuJoCo + Δ. `reset_hooks` run after the DR's on every reset: `s2r train
+set=...` passes `transfer.sim.pinned(pset)`, so the Params it names keep the user's values
+whatever the DR draws. Without hooks the simulation is unchanged.
 
 Commands are (vx, yaw) per environment, redrawn every `task.resample_s`; with a heading
 task the yaw entry is a target heading and the policy sees, and is rewarded for, the
@@ -60,17 +62,18 @@ class LocomotionEnv(VecEnv):
 
     def __init__(self, graph: BodyGraph, task: WalkTask, num_envs: int, dr=None, terrain=None,
                  seed: int = 0, nthread: int | None = None, history_len: int = 0, device: str = "cpu",
-                 step_hooks: tuple = (), final_obs: bool = False):
+                 step_hooks: tuple = (), final_obs: bool = False, reset_hooks: tuple = ()):
         self.graph, self.task, self.dr = graph, task, dr
         self.final_obs = final_obs
         self.num_envs = int(num_envs)
         self.device = device
         self.cfg = {"robot": graph.name, "task": type(task).__name__}
         self.rng = np.random.default_rng(seed + 7919)
-        hooks = dr.reset_hooks() if dr is not None else ()
-        steps = dr.step_hooks() if dr is not None else ()
         self._nthread = nthread
         self._extra_steps = tuple(step_hooks)
+        self._extra_resets = tuple(reset_hooks)
+        hooks = (*(dr.reset_hooks() if dr is not None else ()), *self._extra_resets)
+        steps = dr.step_hooks() if dr is not None else ()
         steps = (*steps, *self._extra_steps)
         self.sim = Sim(graph, self.num_envs, terrain=terrain, nthread=nthread, seed=seed,
                        reset_hooks=hooks, step_hooks=steps)
@@ -114,7 +117,7 @@ class LocomotionEnv(VecEnv):
         should randomize the same Params (a widened copy of it).
         """
         self.dr = dr
-        hooks, steps = dr.reset_hooks(), (*dr.step_hooks(), *self._extra_steps)
+        hooks, steps = (*dr.reset_hooks(), *self._extra_resets), (*dr.step_hooks(), *self._extra_steps)
         if terrain is not None:
             self.sim = Sim(self.graph, self.num_envs, terrain=terrain, nthread=self._nthread,
                            seed=int(self.rng.integers(2**31)), reset_hooks=hooks, step_hooks=steps)

@@ -2,6 +2,7 @@
 
     with LogWriter("rollouts.mcap") as w:
         ep = w.begin_episode(EpisodeMeta(robot="littledog", ...), recording={"noise": ...})
+        w.add_model(ep, model)          # optional: the 3D scene (transfer.log_3d)
         w.append(ep, {"time": t, "qpos": q, "qvel": v, "ctrl": u})   # (n, ...) rows, any n
         w.end_episode(ep)
     log = read_log("rollouts.mcap", robot="littledog")    # log.episodes, log.report
@@ -16,6 +17,11 @@ Layout (docs/log_schema.md has the full schema, for converting a real robot's lo
   loses at most the block it was filling (default 1 s of data).
 - `/s2r/epNNNN/state` (JSON, jsonschema) at `view_hz`: base pose, joint positions,
   commands, torques and contacts by name, for Foxglove's plots. Readers here skip it.
+- With `foxglove_3d` (default) and a model per episode (`add_model`): the model as an MJB
+  attachment, `/s2r/scene` (`foxglove.SceneUpdate`: the board and every body's geoms) and
+  `/s2r/tf` (`foxglove.FrameTransforms`, a frame per body) at `view_hz`, so Foxglove's 3D
+  panel shows the robots walking on their boards (transfer.log_3d has the layout).
+  Readers here skip them; `transfer.log_3d.read_models` loads the models back.
 - Metadata records, outside chunks: `s2r.log` (format, version) first; `s2r.episode` per
   episode before its first block (EpisodeMeta, layout, column names, the free-form
   `recording` dict and a CRC-32 of them); `s2r.episode_end` (rows) when it ends.
@@ -44,7 +50,7 @@ from collections import defaultdict
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -52,6 +58,9 @@ from robots.errors import UserError
 from transfer import log_salvage as salvage
 from transfer.log_salvage import BadRecord, EpisodeInfo, record_crc
 from transfer.rollouts import REQUIRED_SIGNALS, Episode, EpisodeMeta
+
+if TYPE_CHECKING:
+    import mujoco
 
 log = logging.getLogger(__name__)
 
@@ -74,6 +83,7 @@ class _Open:
     channel: int = 0
     view: View | None = None
     buffers: dict[str, list[np.ndarray]] = dataclasses.field(default_factory=dict)
+    poses: list[np.ndarray] = dataclasses.field(default_factory=list)  # rows' body poses, for the 3D view
     buffered: int = 0
     rows: int = 0
     blocks: int = 0
@@ -96,12 +106,14 @@ class LogWriter:
         overwrite: replace an existing file at path (else UserError).
         float_dtype: storage dtype of float signals (`time` is always float64).
         flush_every_s: data per block and chunk [s of episode time]; the most a kill loses.
-        view_hz: rate of the Foxglove JSON channels (0: none).
+        view_hz: rate of the Foxglove JSON channels and 3D transforms (0: none).
+        foxglove_3d: write the 3D channels and model attachments for episodes given a model.
         compression: chunk compression, "zstd", "lz4" or "none".
     """
 
     def __init__(self, path: str | Path, *, float_dtype=np.float32, flush_every_s: float = 1.0,
-                 view_hz: float = 50.0, compression: str = "zstd", overwrite: bool = False):
+                 view_hz: float = 50.0, compression: str = "zstd", overwrite: bool = False,
+                 foxglove_3d: bool = True):
         from mcap.writer import CompressionType
 
         kinds = {"zstd": CompressionType.ZSTD, "lz4": CompressionType.LZ4, "none": CompressionType.NONE}
@@ -116,7 +128,9 @@ class LogWriter:
         self._replace = self.path.exists()
         self.float_dtype = np.dtype(float_dtype)
         self.flush_every_s, self.view_hz = float(flush_every_s), float(view_hz)
+        self.foxglove_3d = bool(foxglove_3d)
         self.mcap: Any = None
+        self._scene: Any = None  # transfer.log_3d.Scene3D, made at the first add_model
         self._episodes: list[_Open] = []
         self._closed = False
 
@@ -140,8 +154,34 @@ class LogWriter:
         self._episodes.append(_Open(index, meta, dict(recording or {}), {k: list(v) for k, v in (columns or {}).items()}))
         return index
 
-    def append(self, episode: int, signals: Mapping[str, np.ndarray]) -> None:
-        """Rows (n, ...) of every signal of the episode; copied, so live views are fine."""
+    @property
+    def wants_models(self) -> bool:
+        """Whether `add_model` writes anything: the 3D channels are on (foxglove_3d, view_hz > 0)."""
+        return self.foxglove_3d and self.view_hz > 0
+
+    def add_model(self, episode: int, model: mujoco.MjModel) -> None:
+        """The MjModel episode simulates, before its first rows: attached, drawn in 3D (transfer.log_3d).
+
+        Give `append` the rows' body poses as well, else they are computed from qpos.
+        Nothing happens unless `wants_models`.
+        """
+        ep = self._episodes[episode]
+        if ep.layout is not None:
+            raise ValueError(f"episode {episode}: add_model comes before its first append")
+        if not self.wants_models:
+            return
+        if self._scene is None:
+            from transfer.log_3d import Scene3D
+
+            self._scene = Scene3D(self.mcap, self.float_dtype)
+        self._scene.add_episode(ep.index, model)
+
+    def append(self, episode: int, signals: Mapping[str, np.ndarray], poses: np.ndarray | None = None) -> None:
+        """Rows (n, ...) of every signal of the episode; copied, so live views are fine.
+
+        poses: (n, nbody, 7) world position and quaternion (w x y z) of every body of the
+        episode's model (MuJoCo's xpos, xquat), for the 3D transforms; ignored without one.
+        """
         ep = self._episodes[episode]
         if not ep.open:
             raise ValueError(f"episode {episode} has ended")
@@ -160,6 +200,12 @@ class LogWriter:
         for name, r in rows.items():
             ep.buffers[name].append(r)
         count = n.pop()
+        if poses is not None and self._scene is not None and self._scene.has(ep.index):
+            p = np.array(poses, dtype=float)
+            if p.shape != (count, self._scene.nbody(ep.index), 7):
+                raise ValueError(f"episode {episode}: poses {p.shape} are not (rows, nbody, 7) = "
+                                 f"({count}, {self._scene.nbody(ep.index)}, 7)")
+            ep.poses.append(p)
         ep.rows += count
         ep.buffered += count
         block = self.rows_per_block(ep.meta.control_dt_s)
@@ -177,6 +223,8 @@ class LogWriter:
         ep.open = False
         if ep.buffered:
             self._emit(ep, ep.buffered)
+        if self._scene is not None:
+            self._scene.end(ep.index)
         self.mcap.add_metadata(END_RECORD, {"episode": str(ep.index), "rows": str(ep.rows)})
         self.mcap.flush()
         ep.buffers.clear()
@@ -245,12 +293,17 @@ class LogWriter:
     def _emit(self, ep: _Open, block: int) -> None:
         assert ep.layout is not None
         data = {k: np.concatenate(v) for k, v in ep.buffers.items()}
+        poses = np.concatenate(ep.poses) if ep.poses else None
+        scene = self._scene if self._scene is not None and self._scene.has(ep.index) else None
         first = ep.rows - ep.buffered
         start = 0
         while ep.buffered - start >= block:
             n = block
             if ep.view is not None:  # the block's view rows go in the block's chunk
                 ep.view.write(first + start, {k: v[start : start + n] for k, v in data.items()})
+                if scene is not None:
+                    rows = start + ep.view.rows(first + start, n)
+                    scene.write(ep.index, data["time"][rows], None if poses is None else poses[rows], data["qpos"][rows])
             parts = [_BLOCK_HEAD.pack(first + start, n)]
             parts += [np.ascontiguousarray(data[s["name"]][start : start + n]).tobytes() for s in ep.layout]
             t = int(round(float(data["time"][start]) * 1e9))
@@ -260,6 +313,7 @@ class LogWriter:
             self.mcap.flush()  # ends the chunk and flushes the file: a kill loses at most one block
         ep.buffered -= start
         ep.buffers = {k: [v[start:]] for k, v in data.items()}
+        ep.poses = [] if poses is None else [poses[start:]]
 
 
 FREE_SUFFIXES = (".x", ".y", ".z", ".qw", ".qx", ".qy", ".qz")  # qpos columns of a free joint
@@ -302,10 +356,14 @@ class View:
         sid = mcap.register_schema("s2r.State", "jsonschema", json.dumps(schema).encode())
         self.channel = mcap.register_channel(f"{topic}/state", "json", sid)
 
+    def rows(self, first_row: int, n: int) -> np.ndarray:
+        """Which of n rows from first_row are viewed: those whose row numbers are multiples of every."""
+        return np.arange(-first_row % self.every, n, self.every)
+
     def write(self, first_row: int, signals: Mapping[str, np.ndarray]) -> None:
         """Rows of signals whose row numbers (from first_row) are multiples of every."""
         time_s = np.asarray(signals["time"], dtype=float)
-        rows = np.arange(-first_row % self.every, len(time_s), self.every)
+        rows = self.rows(first_row, len(time_s))
         if not len(rows):
             return
         values = np.concatenate([np.asarray(signals[sig], dtype=float)[rows][:, cols] for sig, cols in self.picks], axis=1)
@@ -316,11 +374,17 @@ class View:
 
 
 def write_log(path: str | Path, episodes: Sequence[Episode], recording: Sequence[Mapping] | None = None,
-              columns: Sequence[Mapping] | None = None, **writer_options) -> Path:
-    """Write whole episodes (e.g. converted from a real robot's logs) to path; returns path."""
+              columns: Sequence[Mapping] | None = None, models: Sequence[mujoco.MjModel] | None = None,
+              **writer_options) -> Path:
+    """Write whole episodes (e.g. converted from a real robot's logs) to path; returns path.
+
+    models: the MjModel of each episode, for the 3D view (body poses from its qpos).
+    """
     with LogWriter(path, **writer_options) as w:
         for i, ep in enumerate(episodes):
             k = w.begin_episode(ep.meta, recording[i] if recording else None, columns[i] if columns else None)
+            if models:
+                w.add_model(k, models[i])
             w.append(k, ep.signals)
             w.end_episode(k)
     return Path(path)
@@ -337,6 +401,7 @@ class ReadReport:
     chunks_read: int
     bad_records: tuple[BadRecord, ...]
     notes: tuple[str, ...]  # one line per loss: cut, bad chunk, split or short episode
+    topics: tuple[str, ...] = ()  # every channel's topic, sorted
 
     @property
     def recovered(self) -> bool:
@@ -424,7 +489,8 @@ def read_log(path: str | Path, robot: str | None = None, require: Sequence[str] 
     if not end.complete and len(notes) == losses == 1:
         notes.append("every episode ended and came back whole: no rows lost" if records else
                      "no episode had begun before the cut: the file holds no data")
-    report = ReadReport(str(path), size, end.bytes_read, end.complete, end.chunks_ok, tuple(bad), tuple(notes))
+    report = ReadReport(str(path), size, end.bytes_read, end.complete, end.chunks_ok, tuple(bad), tuple(notes),
+                        tuple(sorted(topics)))
     if report.recovered:
         log.warning("%s: %s", path, report.message)
     _check(path, records, episodes, info, robot, require)

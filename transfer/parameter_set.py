@@ -97,3 +97,11 @@ class ParameterSet:
 
     def __bool__(self) -> bool:
         return bool(self.values)
+
+
+def overlay(under: Mapping[str, Any], over: Mapping[str, Any]) -> dict[str, Any]:
+    """Raw entries of under, then over's: entries apply in order, so over wins where both reach an element.
+
+    A target member's values with the user's `set=` on top: `overlay(member.values, set_values)`.
+    """
+    return {**{k: v for k, v in under.items() if k not in over}, **over}

@@ -1,18 +1,20 @@
-"""Plots people would rather look at than read: trajectories of a run."""
+"""Plots people would rather look at than read: trajectories of a run.
+
+Drawn on `matplotlib.figure.Figure` and saved directly (no pyplot): importing this module
+switches no backend, so a notebook's inline plots keep working.
+"""
 
 from __future__ import annotations
 
 from pathlib import Path
 
-import matplotlib
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
+from matplotlib.figure import Figure
 
 
 def plot_trajectory(ep, path: Path, title: str = "") -> None:
     """Forward position, base height and uprightness against time, one line per env."""
-    fig, axes = plt.subplots(3, 1, figsize=(7, 6), sharex=True)
+    fig = Figure(figsize=(7, 6))
+    axes = fig.subplots(3, 1, sharex=True)
     axes[0].plot(ep.time_s, ep.base_pos[..., 0])
     axes[0].set_ylabel("base x [m]")
     axes[1].plot(ep.time_s, ep.base_pos[..., 2])
@@ -26,12 +28,12 @@ def plot_trajectory(ep, path: Path, title: str = "") -> None:
     axes[0].set_title(title)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
-    plt.close(fig)
 
 
 def plot_boards(rows: list[dict], path: Path) -> None:
     """Speed per board, fallen boards in red."""
-    fig, ax = plt.subplots(figsize=(7, 3.2))
+    fig = Figure(figsize=(7, 3.2))
+    ax = fig.subplots()
     names = [r["board"] for r in rows]
     colors = ["tab:red" if r["falls"] else "tab:blue" for r in rows]
     ax.bar(names, [r["speed_cm_s"] for r in rows], color=colors)
@@ -42,4 +44,3 @@ def plot_boards(rows: list[dict], path: Path) -> None:
     ax.legend(fontsize=8)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
-    plt.close(fig)

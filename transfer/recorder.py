@@ -14,6 +14,10 @@ A row holds the state, the command and the torques and sensors of (state t, comm
 together (delays included). Sensor noise (`noise`: `qpos_std` rad or m, rotations as a
 rotation vector of that std per axis, `qvel_std`) is added to the logged copy only. An
 episode that diverges ends its log at that step.
+When the writer `wants_models` (a LogWriter with its 3D channels on), each episode's
+model (`batch.get_model`, its Params included) goes to `add_model` and every row's body
+poses (the batch's xpos and xquat, true, without the sensor noise) to `append`, for
+Foxglove's 3D view (transfer.log_3d).
 """
 
 from __future__ import annotations
@@ -53,12 +57,19 @@ def record(sim: Sim, controller, steps: int, writer: LogWriter | MemoryWriter, i
     quats = [slice(a, a + 4) for a, t in _joint_qpos(model) if t in (_FREE, _BALL)]
     block = writer.rows_per_block(sim.dt)
     buf: dict[str, np.ndarray] = {}
+    poses = None
+    if writer.wants_models:  # after the reset: the models its hooks wrote
+        for env, i in enumerate(ids):
+            writer.add_model(i, sim.batch.get_model(env))
+        xpos, xquat = sim.batch.bind("xpos"), sim.batch.bind("xquat")
+        poses = np.zeros((block, sim.num_envs, model.nbody, 7))
     alive = np.ones(sim.num_envs, bool)
     rows, filled = 0, 0
 
     def flush(envs) -> None:
         for e in envs:
-            writer.append(ids[e], {k: v[:filled, e] for k, v in buf.items()})
+            writer.append(ids[e], {k: v[:filled, e] for k, v in buf.items()},
+                          None if poses is None else poses[:filled, e])
 
     for k in range(steps):
         ctrl = np.asarray(controller(sim.time, sim.qpos, sim.qvel), dtype=float)
@@ -77,6 +88,8 @@ def record(sim: Sim, controller, steps: int, writer: LogWriter | MemoryWriter, i
             if name not in buf:
                 buf[name] = np.zeros((block, *v.shape), v.dtype)
             buf[name][filled] = v
+        if poses is not None:
+            poses[filled, ..., :3], poses[filled, ..., 3:] = xpos, xquat
         filled += 1
         rows += int(alive.sum())
         sim.step(ctrl)
@@ -94,7 +107,9 @@ def record(sim: Sim, controller, steps: int, writer: LogWriter | MemoryWriter, i
 
 
 class MemoryWriter:
-    """A LogWriter's episode calls, kept in memory: `episodes()` gives them as Episodes."""
+    """A LogWriter's episode calls, kept in memory: `episodes()` gives them as Episodes (no 3D view)."""
+
+    wants_models = False
 
     def __init__(self) -> None:
         self._metas: list[EpisodeMeta] = []
@@ -108,7 +123,10 @@ class MemoryWriter:
     def rows_per_block(self, control_dt_s: float) -> int:
         return 1024
 
-    def append(self, episode: int, signals: dict[str, np.ndarray]) -> None:
+    def add_model(self, episode: int, model: mujoco.MjModel) -> None:
+        pass
+
+    def append(self, episode: int, signals: dict[str, np.ndarray], poses: np.ndarray | None = None) -> None:
         for name, value in signals.items():
             self._rows[episode].setdefault(name, []).append(np.array(value, dtype=float))
 

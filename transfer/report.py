@@ -22,7 +22,9 @@ The pooled tests (member "all", after the per-member ones) treat the episodes of
 members of a target as one sample, like the pooled rows.
 `better` names the method with the higher success rate when that difference is
 significant (Holm p < 0.05), else the faster one when speed differs significantly, else
-None. All outputs are JSON-ready: NaN becomes None. Bootstrap and permutation draws come
+None. `write_report` writes report.md and report.html, one page with the plots inlined
+and sortable tables, from the same blocks (`transfer.html_report`).
+All outputs are JSON-ready: NaN becomes None. Bootstrap and permutation draws come
 from the given rng in input order, so the same rows and seed give the same report.
 """
 
@@ -41,6 +43,7 @@ import numpy as np
 
 from robots.errors import UserError, did_you_mean
 from transfer import report_plots
+from transfer.html_report import Block, Heading, Image, Items, Paragraph, Table, write_documents
 from transfer.stats import bootstrap_mean_interval, compare_means, compare_rates, holm, wilson_interval
 
 logger = logging.getLogger(__name__)
@@ -259,43 +262,37 @@ def format_table(summary_rows: list[dict]) -> str:
     return "\n\n".join(blocks)
 
 
-def _md_table(header: list[str], body: list[list[str]]) -> list[str]:
-    return ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)] + ["| " + " | ".join(r) + " |" for r in body]
-
-
-def _markdown(title: str, summary: list[dict], pairwise: list[dict], plots: dict[str, bool]) -> str:
-    lines = [f"# {title}", "",
-             "Success: rate with 95 % Wilson interval. Speed [cm/s]: mean with 95 % percentile-bootstrap "
-             "interval. Pairwise: Fisher exact test (success) and permutation test (speed), Holm-adjusted "
-             "over the method pairs of each member. Pooled rows (member `all`) mix all members of a target "
-             "and can hide a failing member: read the per-member tables first.", ""]
+def _document(title: str, summary: list[dict], pairwise: list[dict], plots: dict[str, bool]) -> list[Block]:
+    doc: list[Block] = [Heading(1, title), Paragraph(
+        "Success: rate with 95 % Wilson interval. Speed [cm/s]: mean with 95 % percentile-bootstrap "
+        "interval. Pairwise: Fisher exact test (success) and permutation test (speed), Holm-adjusted "
+        "over the method pairs of each member. Pooled rows (member `all`) mix all members of a target "
+        "and can hide a failing member: read the per-member tables first.")]
     for robot, body_rows in _group(summary, ("robot",)).items():
-        lines += [f"## Body: {robot[0]}", ""]
+        doc.append(Heading(2, f"Body: {robot[0]}"))
         for (target,), rows in _group(body_rows, ("target",)).items():
             per = [r for r in rows if not r["pooled"]]
-            lines += [f"### {target}: per member", ""]
-            lines += _md_table(
+            doc += [Heading(3, f"{target}: per member"), Table(
                 ["member", "board", "height cm", "method", "episodes", "success", "speed cm/s", "falls"],
                 [[r["member"], str(r.get("board", "")), _fmt(r.get("height_cm")), r["method"], str(r["episodes"]),
-                  _rate(r), _with_ci(r["speed_cm_s"], r["speed_ci"]), str(r["falls"])] for r in per])
-            lines += ["", f"### {target}: pooled over members (member `all`)", ""]
-            lines += _md_table(
+                  _rate(r), _with_ci(r["speed_cm_s"], r["speed_ci"]), str(r["falls"])] for r in per])]
+            doc += [Heading(3, f"{target}: pooled over members (member `all`)"), Table(
                 ["method", "members", "episodes", "success", "speed cm/s", "falls"],
                 [[r["method"], str(len(r["members"])), str(r["episodes"]), _rate(r),
-                  _with_ci(r["speed_cm_s"], r["speed_ci"]), str(r["falls"])] for r in rows if r["pooled"]])
+                  _with_ci(r["speed_cm_s"], r["speed_ci"]), str(r["falls"])] for r in rows if r["pooled"]])]
             tests = [t for t in pairwise if t["robot"] == robot[0] and t["target"] == target]
-            lines += ["", f"### {target}: pairwise tests", ""]
-            lines += _md_table(
+            doc += [Heading(3, f"{target}: pairwise tests"), Table(
                 ["member", "a", "b", "success a / b", "p", "p Holm", "speed a / b", "p", "p Holm", "better"],
                 [[t["member"], t["method_a"], t["method_b"],
                   f"{100 * t['success_a']:.0f}% / {100 * t['success_b']:.0f}%", _fmt(t["success_p"], ".3g"),
                   _fmt(t["success_p_holm"], ".3g"), f"{_fmt(t['speed_a'])} / {_fmt(t['speed_b'])}",
-                  _fmt(t["speed_p"], ".3g"), _fmt(t["speed_p_holm"], ".3g"), t["better"] or "-"] for t in tests])
-            lines.append("")
-    lines += ["## Plots", ""]
-    lines += [f"![{name}]({name})\n" if ok else f"- {name}: not drawn (the rows lack what it needs)"
-              for name, ok in plots.items()]
-    return "\n".join(lines) + "\n"
+                  _fmt(t["speed_p"], ".3g"), _fmt(t["speed_p_holm"], ".3g"), t["better"] or "-"] for t in tests])]
+    doc.append(Heading(2, "Plots"))
+    doc += [Image(name, alt=name) for name, ok in plots.items() if ok]
+    missing = [f"{name}: not drawn (the rows lack what it needs)" for name, ok in plots.items() if not ok]
+    if missing:
+        doc.append(Items(missing))
+    return doc
 
 
 def _write_csv(rows: list[dict], path: Path) -> None:
@@ -308,7 +305,7 @@ def _write_csv(rows: list[dict], path: Path) -> None:
 
 def write_report(rows: list[dict], out_dir: Path, title: str, rng: np.random.Generator,
                  train_range: tuple[float, float] | None = None) -> dict:
-    """Write episodes.csv/.json, summary.json, report.md and the plots under out_dir.
+    """Write episodes.csv/.json, summary.json, report.md, report.html and the plots under out_dir.
 
     Returns:
         {"rows": summary rows, "pairwise": pairwise tests}, both JSON-ready.
@@ -326,6 +323,6 @@ def write_report(rows: list[dict], out_dir: Path, title: str, rng: np.random.Gen
         "speed_vs_height.png": report_plots.plot_speed_vs_height(summary, out_dir / "speed_vs_height.png"),
         "robustness.png": report_plots.plot_robustness(summary, out_dir / "robustness.png", train_range),
     }
-    (out_dir / "report.md").write_text(_markdown(title, summary, pairwise, plots))
+    write_documents(_document(title, summary, pairwise, plots), out_dir)
     logger.info("wrote report of %d episodes to %s", len(rows), out_dir)
     return {"rows": summary, "pairwise": pairwise}

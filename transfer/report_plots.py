@@ -9,6 +9,9 @@ Each function returns True when it wrote the file and False, with a log line say
 when the rows lack what it needs (no per-member rows, no `height_cm`, no `sweep_value`).
 Pooled rows (member "all") are never plotted: the plots are per member. A method keeps
 its colour across all panels and plots of one call.
+
+Figures are `matplotlib.figure.Figure` objects saved directly: no pyplot, no backend
+switch, so importing this module leaves a notebook's inline backend alone.
 """
 
 from __future__ import annotations
@@ -18,12 +21,10 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import matplotlib
+import numpy as np
+from matplotlib.figure import Figure
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-
-from transfer.stats import wilson_interval  # noqa: E402
+from transfer.stats import wilson_interval
 
 logger = logging.getLogger(__name__)
 
@@ -46,7 +47,7 @@ LEARNING_LOCOMOTION_METRICS = (
 
 def _colors(rows: list[dict]) -> dict[str, str]:
     methods = list(dict.fromkeys(r["method"] for r in rows))
-    cycle = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+    cycle = matplotlib.rcParams["axes.prop_cycle"].by_key()["color"]
     return {m: cycle[i % len(cycle)] for i, m in enumerate(methods)}
 
 
@@ -58,14 +59,14 @@ def _by_robot(rows: list[dict]) -> dict[str, list[dict]]:
 
 
 def _figure(n_panels: int, width: float, height: float):
-    fig, axes = plt.subplots(n_panels, 1, figsize=(width, height * n_panels), squeeze=False)
+    fig = Figure(figsize=(width, height * n_panels))
+    axes = fig.subplots(n_panels, 1, squeeze=False)
     return fig, list(axes[:, 0])
 
 
-def _save(fig, path: Path) -> bool:
+def _save(fig: Figure, path: Path) -> bool:
     fig.tight_layout()
     fig.savefig(path, dpi=110)
-    plt.close(fig)
     logger.info("wrote %s", path)
     return True
 

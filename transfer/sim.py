@@ -9,7 +9,9 @@
 Per-environment values live in the batch's expanded model fields (`Batch.expand`) and
 are written only through `robots.params.Param`, always from nominal values, so resets
 never compound. After writes that mj_setConst reads, `set_const` runs only for the
-environments written (it costs 15–35 ms per call on a quadruped).
+environments written (it costs 15–35 ms per call on a quadruped). `pinned(pset)` is a
+reset hook that writes a ParameterSet after the hooks before it (a DR's): the `set=` of
+training; `read_set(sim, pset)` reads its Params back, for results.
 
 Per-environment terrain: give `terrain` a list of TerrainSpecs (one per environment);
 each distinct board compiles once and the batch runs each environment on its board's
@@ -51,6 +53,37 @@ _BAD_STATE = [
 ]
 
 
+def pinned(pset: ParameterSet) -> ResetHook:
+    """A reset hook writing pset to the environments reset: after a DR's hooks, its Params keep pset's values.
+
+    `s2r train set=...`: the Params it names are the user's in every environment, whatever
+    the DR draws for them (relative entries are relative to the nominal model, as always).
+    """
+    resolved: dict[int, list] = {}
+
+    def hook(sim: Sim, ids: np.ndarray, rng: np.random.Generator) -> None:
+        if id(sim.model) not in resolved:
+            resolved.clear()
+            resolved[id(sim.model)] = pset.resolved(sim.model)
+        for param, values in resolved[id(sim.model)]:
+            sim.write(param.address, values[None], ids)
+
+    return hook
+
+
+def read_set(sim: Sim, pset: ParameterSet, env: int = 0) -> dict[str, list]:
+    """{address: values} of pset's Params as environment env simulates them: what results.json records of `set=`."""
+    return {address: sim.read(address, np.array([env]))[0].tolist() for address in pset.values}
+
+
+
+def usable_cores() -> int:
+    """The cores this process may run on (a Slurm or Ray allocation, a taskset), not the machine's count."""
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except AttributeError:  # no affinity on this platform (macOS)
+        return os.cpu_count() or 1
+
 class Sim:
     """num_envs simulations of graph's robot, stepped at the robot's control rate."""
 
@@ -75,7 +108,7 @@ class Sim:
         first = boards[0] if boards else terrain
         self.terrains = boards if boards is not None else [terrain] * self.num_envs
         self.model = compile_world(graph, first) if models is None else models[0]
-        nthread = (os.cpu_count() or 1) if nthread is None else nthread
+        nthread = usable_cores() if nthread is None else nthread
         self.batch = Batch(self.model, self.num_envs, nthread)
         self._models: list[mujoco.MjModel] | None = None
         if models is not None:

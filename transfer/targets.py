@@ -11,7 +11,8 @@ on effects that no training distribution varies: `actuators:` overrides fields o
 actuator of robot.yaml (e.g. `kind: dcmotor` for MuJoCo's DC-motor torque–speed line,
 `delay_s: 0.02`), so the member's robot is compiled anew. Episodes of a member differ by
 a seeded perturbation of the initial state (`perturbation`), so that N episodes are N
-real trials, not N copies.
+real trials, not N copies. `target.with_set(values)` puts an app's `set=` on top of
+every member's values (it wins where both name a Param).
 
 Config (all keys checked; a typo is a one-line error):
 
@@ -32,6 +33,7 @@ Config (all keys checked; a typo is a one-line error):
 from __future__ import annotations
 
 import dataclasses
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -41,7 +43,7 @@ from omegaconf import DictConfig, OmegaConf
 from robots.errors import UserError, check_keys
 from robots.graph import BodyGraph
 from robots.meta import ActuatorSpec
-from transfer.parameter_set import ParameterSet
+from transfer.parameter_set import ParameterSet, overlay
 from transfer.terrain import TerrainSpec
 
 _TARGET_KEYS = ("name", "robot", "duration_s", "success_distance_m", "command_speed_cm_s",
@@ -145,6 +147,13 @@ class Target:
             perturbation=Perturbation(**pert),
             description=str(raw.get("description", "")),
         )
+
+    def with_set(self, values: Mapping[str, Any]) -> Target:
+        """Every member with values (raw ParameterSet entries) applied after its own: an app's `set=`, which wins."""
+        if not values:
+            return self
+        members = tuple(dataclasses.replace(m, values=overlay(m.values, values)) for m in self.members)
+        return dataclasses.replace(self, members=members)
 
     def check_robot(self, robot: str) -> None:
         if self.robot is not None and self.robot != robot:

@@ -21,7 +21,6 @@ leg, say) are found one at a time, twice round.
 from __future__ import annotations
 
 import dataclasses
-import os
 import time
 
 import numpy as np
@@ -29,6 +28,7 @@ import numpy as np
 from sysid.estimate import Estimate, ParamEstimate
 from sysid.methods.replay import Replay
 from sysid.problem import SysidProblem
+from transfer.sim import usable_cores
 
 CHI2_95 = 3.841
 
@@ -152,7 +152,7 @@ def estimate_delay(problem: SysidProblem, rng: np.random.Generator, nthread: int
 
         raise UserError("method=delay needs an actuator delay Param, e.g. params=[actuator/.*/delay]")
     sub = dataclasses.replace(problem, params=tuple(delays))
-    replay = Replay(sub, nthread or os.cpu_count() or 1)
+    replay = Replay(sub, nthread or usable_cores())
     numbers = {fp.address: fp.start for fp in delays}
     numbers, profiles = search(replay, numbers, smooth=[])
     params = {a: delay_estimate(sub, a, prof, "delay") for a, prof in profiles.items()}

@@ -51,7 +51,6 @@ import contextlib
 import dataclasses
 import io
 import logging
-import os
 import time
 from collections.abc import Mapping
 
@@ -64,6 +63,7 @@ from sysid.identifiability import assess
 from sysid.methods import delay, profile, shooting
 from sysid.methods.replay import Replay, quiet_absl
 from sysid.problem import SysidProblem
+from transfer.sim import usable_cores
 
 log = logging.getLogger(__name__)
 COARSE_WINDOWS = 16
@@ -122,7 +122,7 @@ def fit_trajectory(
     """
     t0 = time.perf_counter()
     clock = _Clock()
-    nthread = nthread or os.cpu_count() or 1
+    nthread = nthread or usable_cores()
     numbers = {fp.address: fp.start for fp in problem.params} | dict(start or {})
     smooth = [fp.address for fp in problem.params if not delay.is_delay(fp.param.attr)]
     delays = [a for a in numbers if delay.is_delay(a)]

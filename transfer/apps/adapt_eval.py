@@ -25,6 +25,10 @@ Latency (`latency`): from the nominal robot, each jump's ParameterSet is applied
 `jump_s`; the settling time of the jumped Param's estimate and of the latent ẑ
 (`transfer.adapt.estimates.settling`), over the episodes that did not fall.
 
+`set={addr: value}` goes on top of every target member's Params (the oracle is told them),
+is pinned after the training DR's draws of the calibration episodes, and is the robot the
+latency episodes start from (a jump's own entries then win over it).
+
 results.json: `pooled` (per target and method), `tests` (every pairwise test, per member
 and pooled), `calibration` and `latency`.
 """
@@ -45,10 +49,11 @@ from robots.graph import load_robot
 from transfer.adapt import estimates
 from transfer.adapt.oracle import Oracle
 from transfer.apps.common import hydra_app, target_config
+from transfer.config_nodes import parameter_set, set_values
 from transfer.evaluate import evaluate
-from transfer.parameter_set import ParameterSet
+from transfer.parameter_set import ParameterSet, overlay
 from transfer.report import format_pairwise, format_table, write_report
-from transfer.sim import Sim
+from transfer.sim import Sim, pinned
 from transfer.targets import Perturbation, Target, perturb_initial_state
 
 log = logging.getLogger(__name__)
@@ -60,17 +65,18 @@ def main(cfg: DictConfig, out: Path) -> dict:
 
     from policies.deploy import from_run
 
-    torch.set_num_threads(int(cfg.torch_threads))
+    torch.set_num_threads(cfg.torch_threads)
     if not cfg.run:
         raise UserError("s2r adapt eval needs run=DIR, a run of `s2r train adapt=rma`")
     run = Path(cfg.run)
     graph = load_robot(cfg.robot.name)
     oracle = Oracle.load(run / "teacher")
-    result: dict = {"robot": graph.name, "targets": list(cfg.targets), "episodes": int(cfg.episodes)}
+    result: dict = {"robot": graph.name, "targets": list(cfg.targets), "episodes": cfg.episodes,
+                    "set": set_values(cfg)}
     pooled, tests = [], []
-    rng = np.random.default_rng(int(cfg.seed))
+    rng = np.random.default_rng(cfg.seed)
     for name in cfg.targets:
-        target = Target.from_config(target_config(graph.name, name))
+        target = Target.from_config(target_config(graph.name, name)).with_set(set_values(cfg))
         command = (target.command_speed_cm_s / 100.0, 0.0)
         runs = {"adaptive": run, "dr": cfg.dr_run, "none": cfg.none_run}
         policies = {m: from_run(Path(r), target).make_controller for m, r in runs.items() if r}
@@ -80,8 +86,8 @@ def main(cfg: DictConfig, out: Path) -> dict:
             makers = {**policies, "oracle": oracle.factory(member.pset, command)}
             for method in METHODS:
                 if method in makers:
-                    target_rows += evaluate(graph, one, makers[method], method, int(cfg.episodes),
-                                            int(cfg.seed) * 1000 + k, cfg.nthread)
+                    target_rows += evaluate(graph, one, makers[method], method, cfg.episodes,
+                                            cfg.seed * 1000 + k, cfg.nthread)
         report = write_report(target_rows, out / name, f"{graph.name} on {name}: adaptation", rng)
         pooled += [r for r in report["rows"] if r["pooled"]]
         tests += report["pairwise"]
@@ -147,27 +153,30 @@ def _calibration(cfg: DictConfig, graph, run: Path, out: Path) -> dict:
     c = cfg.calibration
     res = {}
     dr = build_dr(OmegaConf.load(run / "config.yaml").dr, scale=RobotScale.of(graph))
+    pset = parameter_set(cfg)
+    pin = [pinned(pset)] if pset else []
+
     def dr_trace(episodes: int, seed: int):
-        sim = Sim(graph, episodes, seed=seed, reset_hooks=[*dr.reset_hooks(), perturb_initial_state(Perturbation())],
-                  step_hooks=dr.step_hooks())
+        sim = Sim(graph, episodes, seed=seed, step_hooks=dr.step_hooks(),
+                  reset_hooks=[*dr.reset_hooks(), *pin, perturb_initial_state(Perturbation())])
         return estimates.estimate_trace(sim, make(graph, sim.model, (0.10, 0.0)), actor, float(c.duration_s)), sim
 
     # the estimator's error correlations, on training-DR episodes of their own
-    trace, sim = dr_trace(int(c.correlation_episodes), int(cfg.seed) + 555)
+    trace, sim = dr_trace(int(c.correlation_episodes), cfg.seed + 555)
     corr = estimates.error_correlation(trace, layout.observe(sim), float(c.at_s))
     coupling = estimates.coupling_signs(corr, float(c.coupled))
     res["error_correlation"] = {"labels": layout.labels, "matrix": corr.round(3).tolist(), "threshold": float(c.coupled),
                                 "coupled": [[layout.labels[i], layout.labels[j], float(corr[i, j])]
                                             for i, j in zip(*np.nonzero(np.triu(coupling)))]}
-    trace, sim = dr_trace(int(c.dr_episodes), int(cfg.seed) + 777)
+    trace, sim = dr_trace(int(c.dr_episodes), cfg.seed + 777)
     res["training DR (fresh)"] = estimates.calibration(trace, layout.observe(sim), float(c.at_s), layout.labels, 1.0,
                                                        coupling)
     for name in cfg.targets:
-        target = Target.from_config(target_config(graph.name, name))
+        target = Target.from_config(target_config(graph.name, name)).with_set(set_values(cfg))
         cover = []
         for k, member in enumerate(target.members):
             variant = member.robot_variant(graph)
-            sim = Sim(variant, int(c.member_episodes), terrain=member.terrain, seed=int(cfg.seed) * 1000 + k,
+            sim = Sim(variant, int(c.member_episodes), terrain=member.terrain, seed=cfg.seed * 1000 + k,
                       reset_hooks=[perturb_initial_state(target.perturbation)])
             if member.values:
                 sim.apply(member.pset)
@@ -203,11 +212,14 @@ def _latency(cfg: DictConfig, graph, run: Path) -> dict:
     out: dict[str, dict] = {}
     jumps = OmegaConf.to_container(c.jumps, resolve=True)
     assert isinstance(jumps, dict)
+    start = set_values(cfg)  # set=: the robot before the jump
     for name, raw in jumps.items():
         pset = ParameterSet.from_dict(raw, name=str(name))
-        sim = Sim(graph, int(c.episodes), seed=int(cfg.seed) + 4242, reset_hooks=[perturb_initial_state(Perturbation())])
-        before = layout.of_parameter_set(sim.model, ParameterSet())
-        after = layout.of_parameter_set(sim.model, pset)
+        sim = Sim(graph, int(c.episodes), seed=cfg.seed + 4242, reset_hooks=[perturb_initial_state(Perturbation())])
+        if start:
+            sim.apply(ParameterSet.from_dict(start, name="set"))
+        before = layout.of_parameter_set(sim.model, ParameterSet.from_dict(start, name="set"))
+        after = layout.of_parameter_set(sim.model, ParameterSet.from_dict(overlay(start, raw), name=str(name)))
         k = int(np.argmax(np.abs(after - before)))
         jump_step = int(round(float(c.jump_s) / sim.dt))
         trace = estimates.estimate_trace(sim, make(graph, sim.model, (0.10, 0.0)), actor, float(c.duration_s),

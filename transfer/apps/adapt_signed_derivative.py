@@ -6,7 +6,7 @@
 The target (its member `member`, default the first) stands in for the real robot: its
 Params and actuator overrides are applied to the robot of the step-up maneuver
 (`transfer.adapt.step_climb`; the member's terrain is not used, the maneuver brings its
-own step). Each trial starts from the target's seeded initial-state perturbation; the
+own step); `set=` goes on top of the member's Params (it wins). Each trial starts from the target's seeded initial-state perturbation; the
 policy u = θᵀφ starts at θ = `theta0` and is updated after every trial by the
 signed-derivative rule (`transfer.adapt.signed_derivative`) from that trial's states
 only. Prints one line per trial, then trials to the first success and the success rate
@@ -31,7 +31,8 @@ from robots.graph import load_robot
 from transfer.adapt.signed_derivative import SignedDerivative, search
 from transfer.adapt.step_climb import FEATURES, StepClimb
 from transfer.apps.common import hydra_app
-from transfer.sim import Sim
+from transfer.config_nodes import parameter_set, set_values
+from transfer.sim import Sim, read_set
 from transfer.targets import Target, perturb_initial_state
 
 log = logging.getLogger(__name__)
@@ -41,7 +42,7 @@ NEXT = 20
 @hydra_app("adapt_signed_derivative")
 def main(cfg: DictConfig, out: Path) -> dict:
     graph = load_robot(cfg.robot.name)
-    target = Target.from_config(cfg.target)
+    target = Target.from_config(cfg.target).with_set(set_values(cfg))
     target.check_robot(graph.name)
     names = [m.name for m in target.members]
     if cfg.member is not None and cfg.member not in names:
@@ -52,7 +53,7 @@ def main(cfg: DictConfig, out: Path) -> dict:
     assert isinstance(climb, StepClimb)
     variant = member.robot_variant(graph)
     model = climb.world(variant)
-    sim = Sim(variant, 1, nthread=1, seed=int(cfg.seed), models=[model],
+    sim = Sim(variant, 1, nthread=1, seed=cfg.seed, models=[model],
               reset_hooks=[perturb_initial_state(target.perturbation)])
     if member.values:
         sim.apply(member.pset)
@@ -66,7 +67,7 @@ def main(cfg: DictConfig, out: Path) -> dict:
     theta0 = np.asarray(OmegaConf.to_container(cfg.sd.theta0), float).reshape(len(FEATURES), 1)
     print(f"signed-derivative search: {graph.name} step-up ({climb.step_height_m * 100:g} cm) on "
           f"{target.name}/{member.name}, S = {sign.ravel().tolist()}, alpha = {sd.step_size:g}")
-    result = search(trial, sd, theta0, int(cfg.max_trials), NEXT)
+    result = search(trial, sd, theta0, cfg.max_trials, NEXT)
     for i, (ok, cost, th) in enumerate(zip(result.success, result.cost, result.theta)):
         print(f"trial {i + 1:3d}  {'success' if ok else 'failure'}  cost {cost:8.4f}  theta "
               + " ".join(f"{v:+.4f}" for v in th.ravel()))
@@ -79,6 +80,7 @@ def main(cfg: DictConfig, out: Path) -> dict:
         "robot": graph.name, "target": target.name, "member": member.name, "maneuver": OmegaConf.to_container(cfg.maneuver),
         "trials_to_first_success": first, "failures_before_first_success": None if first is None else first - 1,
         "success_rate_next20": rate, "trials_run": len(result.success),
+        "set": read_set(sim, parameter_set(cfg)),
         "theta": dict(zip(FEATURES, final.tolist())),
         "trials": [{"trial": i + 1, "success": ok, "cost": c, "theta": th.ravel().tolist()}
                    for i, (ok, c, th) in enumerate(zip(result.success, result.cost, result.theta))],

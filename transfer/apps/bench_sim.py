@@ -4,7 +4,8 @@
 
 Both run on the same compiled model with the same substeps per control step. Raw: a
 `mujoco.batch.Batch` stepped with constant controls. Framework: `transfer.sim.Sim` with
-a different ParameterSet in every environment (masses, gains, damping, friction), new
+a different ParameterSet in every environment (masses, gains, damping, friction; `set=`
+applied over them, so it wins), new
 set-points written each step and observations read back (joint positions and
 velocities, base height and orientation, as a policy would see them). Trials alternate
 raw and framework so both see the same machine load; the median of `repeats` is kept.
@@ -23,7 +24,8 @@ from omegaconf import DictConfig
 
 from robots.graph import load_robot
 from transfer.apps.common import hydra_app
-from transfer.sim import Sim
+from transfer.config_nodes import parameter_set
+from transfer.sim import Sim, read_set
 
 log = logging.getLogger(__name__)
 
@@ -58,15 +60,18 @@ def _time_framework(sim: Sim, targets: np.ndarray, steps: int) -> float:
 @hydra_app("bench_sim")
 def main(cfg: DictConfig, out: Path) -> dict:
     graph = load_robot(cfg.robot.name)
-    n, steps = int(cfg.num_envs), int(cfg.steps)
-    rng = np.random.default_rng(int(cfg.seed))
-    sim = Sim(graph, num_envs=n, nthread=cfg.nthread, seed=int(cfg.seed))
+    n, steps = cfg.num_envs, cfg.steps
+    rng = np.random.default_rng(cfg.seed)
+    sim = Sim(graph, num_envs=n, nthread=cfg.nthread, seed=cfg.seed)
     for address, (lo, hi) in RANDOMIZED.items():
         if any(address.startswith(k) for k in ("terrain",)) or _resolves(sim, address):
             p = sim.param(address)
             scale = rng.uniform(lo, hi, size=(n, len(p.names), 1))
             sim.write(address, p.nominal(sim.model)[None] * scale)
     sim.set_const(np.arange(n))
+    pset = parameter_set(cfg)
+    if pset:
+        sim.apply(pset)
     sim.reset()
     nominal = sim.batch.bind("ctrl").copy()
     targets = nominal[None] + 0.05 * rng.standard_normal((16, n, sim.model.nu))
@@ -75,7 +80,7 @@ def main(cfg: DictConfig, out: Path) -> dict:
     nstep = sim.decimation
     _time_raw(raw, nominal, 5, nstep), _time_framework(sim, targets, 5)  # warm up
     t_raw, t_fw = [], []
-    for _ in range(int(cfg.repeats)):
+    for _ in range(cfg.repeats):
         t_raw.append(_time_raw(raw, nominal, steps, nstep))
         t_fw.append(_time_framework(sim, targets, steps))
     raw_sps = n * steps / float(np.median(t_raw))
@@ -91,6 +96,7 @@ def main(cfg: DictConfig, out: Path) -> dict:
         "framework_env_steps_per_s": fw_sps,
         "framework_physics_steps_per_s": fw_sps * nstep,
         "ratio": ratio,
+        "set": read_set(sim, pset),
     }
     print(f"{graph.name}, {n} envs, {sim.batch.nthread} threads, {nstep} substeps per env step:")
     print(f"  raw Batch.step   {raw_sps:10.0f} env steps/s  ({raw_sps * nstep:10.0f} physics steps/s)")

@@ -27,7 +27,8 @@ from policies.train_job import build_env, walk_check
 from policies.training import TrainBudget, make_runner, quiet, train, train_cfg
 from robots.graph import load_robot
 from transfer.apps.common import hydra_app
-from transfer.config_nodes import to_dict
+from transfer.config_nodes import parameter_set, to_dict
+from transfer.sim import read_set
 
 log = logging.getLogger(__name__)
 
@@ -54,16 +55,16 @@ def _collect(runner, env, steps: int) -> float:
 
 @hydra_app("bench_train")
 def main(cfg: DictConfig, out: Path) -> dict:
-    seed = int(cfg.seed)
+    seed = cfg.seed
     torch.manual_seed(seed)
-    torch.set_num_threads(int(cfg.torch_threads))
+    torch.set_num_threads(cfg.torch_threads)
     graph = load_robot(cfg.robot.name)
     env = build_env(cfg, graph, seed)
     tcfg = train_cfg(cfg)
     runner = make_runner(env, tcfg, out, graph.name, cfg.dr_name, to_dict(cfg.task))
     steps = int(tcfg["num_steps_per_env"])
     raw_sps, col_sps = [], []
-    for _ in range(int(cfg.repeats)):  # alternate, so both see the same machine load
+    for _ in range(cfg.repeats):  # alternate, so both see the same machine load
         raw_sps.append(_raw(env, steps))
         col_sps.append(_collect(runner, env, steps))
     raw, collect = float(np.median(raw_sps)), float(np.median(col_sps))
@@ -87,12 +88,12 @@ def main(cfg: DictConfig, out: Path) -> dict:
           f"collection {n * steps / collect:.3f} s")
     results = {"robot": graph.name, "num_envs": n, "raw_env_steps_per_s": raw, "raw_physics_steps_per_s": raw * sub,
                "collection_env_steps_per_s": collect, "ratio": collect / raw, "ppo_update_s": update_s,
-               "collection_s_per_iteration": n * steps / collect, "time_to_walk_s": None}
+               "collection_s_per_iteration": n * steps / collect, "time_to_walk_s": None,
+               "set": read_set(env.sim, parameter_set(cfg))}
     if cfg.time_to_walk:
         fresh = make_runner(build_env(cfg, graph, seed), tcfg, out, graph.name, cfg.dr_name,
                             to_dict(cfg.task))
-        budget = TrainBudget(int(cfg.max_iterations), float(cfg.time_budget_s), int(cfg.eval_every),
-                         float(cfg.max_diverged_fraction))
+        budget = TrainBudget(cfg.max_iterations, cfg.time_budget_s, cfg.eval_every, cfg.max_diverged_fraction)
         result = train(fresh, fresh.env, graph, fresh.env.task, out, budget, walk_check(cfg, graph, stop_when_walking=True),
                        seed)
         results.update(time_to_walk_s=result["time_to_walk_s"], walk_history=result["history"])

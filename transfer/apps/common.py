@@ -64,7 +64,7 @@ def hydra_app(config_name: str) -> Callable[[App], Callable[[], None]]:
                     sys.exit(1)
                 return
             try:
-                _run(fn, cfg, out, hc.mode)
+                _run(fn, cfg, out, hc.mode, config_name)
             finally:
                 lock.release()
 
@@ -73,7 +73,7 @@ def hydra_app(config_name: str) -> Callable[[App], Callable[[], None]]:
     return decorate
 
 
-def _run(fn: App, cfg: DictConfig, out: Path, mode: RunMode | None) -> None:
+def _run(fn: App, cfg: DictConfig, out: Path, mode: RunMode | None, app: str) -> None:
     try:
         resolved = OmegaConf.to_container(cfg, resolve=True)
     except Exception as err:  # omegaconf raises many types for bad interpolations
@@ -82,7 +82,7 @@ def _run(fn: App, cfg: DictConfig, out: Path, mode: RunMode | None) -> None:
     atomic_write_text(out / "config.yaml", OmegaConf.to_yaml(resolved))
     write_json(out / "provenance.json", provenance())
     try:
-        check_config(cfg)
+        check_config(cfg, app)
         results = fn(cfg, out)
     except UserError as err:
         _fail(out, str(err), mode)

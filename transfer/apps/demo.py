@@ -6,17 +6,21 @@
 1. A tour: the LittleDog trot over one board of each terrain class, all boards at once
    (one environment per board, `Sim` with a terrain list): speed, distance and falls
    per board, `boards.png`.
-2. A short training run: PPO with DR (`train_dr`, `train_budget_s`) on the walk task:
-   the method `dr`.
-3. The sysid loop (`sysid: true`, `transfer.apps.sysid_demo`): the held-out robot recorded under the
-   standing excitation (60 s with sensor noise), its Params identified by `s2r sysid`,
-   and a policy trained as briefly under `dr=from_sysid` around the estimate: `sysid`.
-4. Rapid adaptation (`adapt_budget_s` > 0): `s2r train adapt=rma`, a privileged teacher
-   and the student that infers the latent from proprioceptive history: `adaptive`.
-5. The held-out evaluation: the trot and every trained policy on every member of `target`
+2. The learned methods (`methods`): `dr`, PPO with DR (`train_dr`) on the walk task;
+   `sysid`, PPO under `dr=from_sysid` around the identification of step 3; `adaptive`,
+   `s2r train adapt=rma` (a privileged teacher and the student that infers the latent
+   from proprioceptive history). Their small checkpoints are shipped
+   (`checkpoints/demo/<robot>/<method>`, each with the command, config, seed and code
+   revision that made it); `retrain=true` (or a robot with none shipped) trains them here
+   for fixed iteration counts, so the same seed gives the same policies on any machine,
+   and writes the checkpoints to ship into `<run>/checkpoints`.
+3. The sysid loop (`sysid: true`, `transfer.apps.sysid_demo`): the held-out robot recorded
+   under the standing excitation (60 s with sensor noise) and its Params identified by
+   `s2r sysid`; with `retrain=true` the `sysid` policy trains around this estimate.
+4. The held-out evaluation: the trot and every trained policy on every member of `target`
    (littledog_b: unseen B boards at the LittleDog evaluation heights on a perturbed
    robot), `episodes` each, in one per-board table with 95% intervals; `report.md`.
-6. Residual dynamics: target logs under a DC-motor torque–speed line plus joint friction
+5. Residual dynamics: target logs under a DC-motor torque–speed line plus joint friction
    (no Param models it), a gated residual fitted on them, and its one-step and 1 s
    open-loop error against the nominal simulator on held-out logs.
 `results.json` holds the tour's `tour` rows and the evaluation's `rows`.
@@ -32,11 +36,13 @@ import numpy as np
 from omegaconf import DictConfig, OmegaConf
 
 from policies.deploy import from_run
+from policies.shipping import made_by, ship_run
 from robots.graph import load_robot
 from transfer.apps.common import compose, hydra_app, target_config
-from transfer.config_nodes import instantiate
+from transfer.config_nodes import instantiate, parameter_set, set_values
 from transfer.episodes import measured_mean, run_episode, summarize
 from transfer.evaluate import evaluate
+from transfer.files import provenance, write_json
 from transfer.methods import Method
 from transfer.plots import plot_boards
 from transfer.report import format_table, write_report
@@ -45,6 +51,9 @@ from transfer.targets import Target
 from transfer.terrain import TerrainSpec
 
 log = logging.getLogger(__name__)
+PROJECT_ROOT = Path(__file__).resolve().parents[2]
+UNBOUNDED_S = 10**7
+"""The trainings stop on iterations, not wall time, so a shipped policy is the same on any machine."""
 
 
 @hydra_app("demo")
@@ -53,6 +62,8 @@ def main(cfg: DictConfig, out: Path) -> dict:
     boards = [TerrainSpec(kind=k, height_cm=0.0 if k == "flat" else float(cfg.height_cm), seed=int(cfg.seed))
               for k in cfg.boards]
     sim = Sim(graph, num_envs=len(boards), terrain=boards, nthread=cfg.nthread, seed=int(cfg.seed))
+    if parameter_set(cfg):  # set=: the robot of the tour, the trainings and the held-out members
+        sim.apply(parameter_set(cfg))
     controller = instantiate(cfg.controller, graph=graph, model=sim.model)
     log.info("trotting over %d boards for %.0f s", len(boards), cfg.duration_s)
     ep = run_episode(sim, controller, float(cfg.duration_s))
@@ -73,27 +84,46 @@ def main(cfg: DictConfig, out: Path) -> dict:
     plot_boards(rows, out / "boards.png")
     tour = {"rows": rows, "falls": falls, "speed_cm_s": speed, "diverged_episodes": int(m["diverged"].sum())}
 
-    target = Target.from_config(cfg.target)
+    target = Target.from_config(cfg.target).with_set(set_values(cfg))
     methods = [Method.from_controller_config(cfg.controller, "trot")]
     trained: dict = {}
-    if cfg.train_budget_s > 0:
-        trained["dr"] = _train(cfg, out / "policy", [f"dr={cfg.train_dr}"])
-        methods.append(from_run(out / "policy", target, "dr"))
+    shipped = _shipped_dir(cfg, graph.name)
+    use_shipped = not cfg.retrain and all((shipped / m / "policy.json").is_file() for m in _wanted(cfg))
+    if use_shipped:
+        print(f"\npolicies: shipped in {shipped} (made by `s2r demo retrain=true`; see made_by.json)")
+    elif not cfg.retrain and _wanted(cfg):
+        print(f"\npolicies: none shipped for {graph.name} in {shipped}: training them here")
     identified = None
-    if cfg.sysid and cfg.train_budget_s > 0:
+    if cfg.sysid and "sysid" in _wanted(cfg):
         from transfer.apps.sysid_demo import summary as sysid_summary
         from transfer.apps.sysid_demo import sysid_demo
 
         print(f"\nsystem identification: the {target.name} robot recorded under the standing excitation")
         identified = sysid_demo(out / "sysid", graph.name, target.name, nthread=cfg.nthread)
         print(sysid_summary(identified))
-        trained["sysid"] = _train(cfg, out / "policy_sysid", ["dr=from_sysid", f"sysid_result={identified['identified']}"])
-        methods.append(from_run(out / "policy_sysid", target, "sysid"))
-    if cfg.adapt_budget_s > 0:
-        trained["adaptive"] = _train(cfg, out / "policy_adaptive", [
-            f"dr={cfg.train_dr}", "adapt=rma", f"time_budget_s={cfg.adapt_budget_s}",
-            f"adapt.student.time_budget_s={cfg.adapt_student_budget_s}"])
-        methods.append(from_run(out / "policy_adaptive", target, "adaptive"))
+    runs = {
+        "dr": (out / "policy", [f"dr={cfg.train_dr}", f"max_iterations={cfg.train_iterations}"]),
+        "sysid": (out / "policy_sysid", ["dr=from_sysid", f"sysid_result={identified and identified['identified']}",
+                                         f"max_iterations={cfg.train_iterations}"]),
+        "adaptive": (out / "policy_adaptive", [
+            f"dr={cfg.train_dr}", "adapt=rma", f"max_iterations={cfg.adapt_iterations}",
+            f"adapt.student.iterations={cfg.adapt_student_iterations}", f"adapt.student.time_budget_s={UNBOUNDED_S}"]),
+    }
+    for name in _wanted(cfg):
+        run_dir, extra = runs[name]
+        if use_shipped:
+            info = made_by(shipped / name)
+            trained[name] = {"shipped": str(shipped / name), "made_by": info.get("command"),
+                             "commit": info.get("revision", {}).get("commit")}
+            methods.append(from_run(shipped / name, target, name))
+            continue
+        trained[name] = _train(cfg, run_dir, extra)
+        ship_run(run_dir, out / "checkpoints" / name,
+                 {"command": "s2r demo retrain=true", "method": name, "seed": int(cfg.seed), "overrides": extra})
+        methods.append(from_run(run_dir, target, name))
+    if trained and not use_shipped:
+        print(f"\nsmall checkpoints of these policies in {out / 'checkpoints'}; to ship them: "
+              f"rm -r {shipped} && cp -r {out / 'checkpoints'} {shipped}")
 
     print(f"\nheld-out target {target.name}: {len(target.members)} members x {cfg.episodes} episodes, "
           f"methods {', '.join(m.name for m in methods)}")
@@ -117,16 +147,29 @@ def main(cfg: DictConfig, out: Path) -> dict:
             "sysid": identified, "residual": residual, **report}
 
 
+def _wanted(cfg: DictConfig) -> list[str]:
+    """The learned methods of the held-out table, in order: `methods` of demo.yaml."""
+    return [str(m) for m in cfg.methods if m != "sysid" or cfg.sysid]
+
+
+def _shipped_dir(cfg: DictConfig, robot: str) -> Path:
+    """Where robot's shipped demo policies lie (`checkpoints` relative to the project root)."""
+    root = Path(cfg.checkpoints)
+    return (root if root.is_absolute() else PROJECT_ROOT / root) / robot
+
+
 def _train(cfg: DictConfig, run_dir: Path, extra: list[str]) -> dict:
-    """A short training run (the `train` config, the demo's overrides, then extra) into run_dir."""
+    """A training run of fixed iterations (the `train` config, the demo's overrides, then extra) into run_dir."""
 
     from policies.train_job import train_run
 
     run_dir.mkdir(parents=True, exist_ok=True)
-    overrides = [f"robot={cfg.robot.name}", f"time_budget_s={cfg.train_budget_s}", f"seed={cfg.seed}",
+    overrides = [f"robot={cfg.robot.name}", f"time_budget_s={UNBOUNDED_S}", f"seed={cfg.seed}",
                  *cfg.train_overrides, *extra]
     train_cfg = compose("train", overrides)
-    print(f"\ntraining a {cfg.robot.name} policy ({' '.join(extra)}) for {train_cfg.time_budget_s:g} s")
+    train_cfg.set = cfg.get("set")
+    print(f"\ntraining a {cfg.robot.name} policy ({' '.join(extra)}) for {train_cfg.max_iterations} iterations")
+    write_json(run_dir / "provenance.json", provenance())
     (run_dir / "config.yaml").write_text(OmegaConf.to_yaml(train_cfg, resolve=False))
     result = train_run(train_cfg, run_dir)
     (run_dir / "results.json").write_text(json.dumps(result, indent=2, default=float))

@@ -136,15 +136,13 @@ def _fmt(v: Any) -> str:
 
 def plot_samples(marginals: dict[str, ParamTerm], model: mujoco.MjModel, count: int, seed: int, path: Path) -> None:
     """Histogram of `count` sampled absolute values of each Param's first element."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from matplotlib.figure import Figure  # no pyplot: the caller's backend is left as it is
 
     rng = np.random.default_rng(seed)
     ncols = min(4, len(marginals))
     nrows = -(-len(marginals) // ncols)
-    fig, axes = plt.subplots(nrows, ncols, figsize=(3.2 * ncols, 2.4 * nrows), squeeze=False)
+    fig = Figure(figsize=(3.2 * ncols, 2.4 * nrows))
+    axes = fig.subplots(nrows, ncols, squeeze=False)
     for ax, (name, term) in zip(axes.ravel(), marginals.items()):
         param = resolve(term.param, model)
         values = term.sample(param.nominal(model), rng, count)[:, 0, :]
@@ -159,6 +157,5 @@ def plot_samples(marginals: dict[str, ParamTerm], model: mujoco.MjModel, count: 
         ax.axis("off")
     fig.tight_layout()
     fig.savefig(path, dpi=100)
-    plt.close(fig)
     log.info("samples in %s", path)
 

@@ -4,8 +4,8 @@
     s2r log info target.mcap --episodes        # one line per episode as well
 
 Prints the robot, episode count and durations, targets and controllers, the signals
-with their widths and dtypes, the rates, the Params recorded as truth, the file size and
-chunk count, and — for a file cut off mid-write or with bad chunks — what was recovered
+with their widths and dtypes, the rates, the Params recorded as truth, the Foxglove
+channels (the JSON plots and, if recorded, the 3D scene), the file size and chunk count, and — for a file cut off mid-write or with bad chunks — what was recovered
 and what was lost. A file that is not MCAP, or an MCAP file of another program, is a
 one-line error (exit 1).
 """
@@ -19,6 +19,7 @@ from collections import Counter
 import numpy as np
 
 from robots.errors import UserError
+from transfer.log_3d import SCENE_TOPIC, TF_TOPIC
 from transfer.logs import LogContents, read_log
 
 
@@ -64,6 +65,7 @@ def summary(log: LogContents, per_episode: bool = False) -> str:
         noise = {str(n) for i in log.info if any((n := i.recording.get("noise") or {}).values())}
         if noise:
             lines.append(f"noise:     {', '.join(sorted(noise))}")
+    lines.append(f"foxglove:  {_foxglove(r.topics)}")
     if r.recovered or r.notes:
         lines.append(f"recovery:  read {r.bytes_read} of {r.file_bytes} bytes, {r.chunks_read} chunks, "
                      f"{len(r.bad_records)} bad record(s) skipped")
@@ -73,6 +75,16 @@ def summary(log: LogContents, per_episode: bool = False) -> str:
             lines.append(f"  episode {i.index:4d} rows {i.first_row}-{i.first_row + e.steps - 1}  "
                          f"{e.duration_s + e.meta.control_dt_s:7.2f} s  {e.meta.target}  env {i.recording.get('env', '-')}")
     return "\n".join(lines)
+
+
+def _foxglove(topics: tuple[str, ...]) -> str:
+    plots = sum(t.endswith("/state") for t in topics)
+    shown = [f"plots on {plots} /s2r/epNNNN/state channel(s)" if plots else "no plot channels"]
+    if TF_TOPIC in topics:
+        shown.append(f"3D scene on {SCENE_TOPIC} and {TF_TOPIC} (the models attached)")
+    else:
+        shown.append("no 3D scene")
+    return ", ".join(shown)
 
 
 def _spread(x: np.ndarray) -> str:

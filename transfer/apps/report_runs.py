@@ -1,12 +1,14 @@
 """`s2r report DIR`: one per-body × target × method report over every run under DIR.
 
     s2r eval -m hydra/launcher=local robot=hopper,littledog hydra.sweep.dir=multirun/cmp
-    s2r report multirun/cmp          # -> multirun/cmp/report/{report.md,results.json,...}
+    s2r report multirun/cmp          # -> multirun/cmp/report/{report.md,report.html,results.json,...}
 
 Collects the per-episode rows (`episodes.json`) of every finished run below DIR, lists
 the runs that failed (their `error.txt`) without stopping, and writes the combined
 report (`transfer.report.write_report`) and `results.json` (`rows`, `pairwise`,
 `failed`) into DIR/report (or --out).
+With `--tensorboard` the table also goes to DIR/tensorboard as TensorBoard hparams, one
+session per row with the runs' Hydra overrides as hparams (`transfer.tb_hparams`).
 
 Runs are told apart by their resolved config (`config.yaml`: every override, the seed
 included, less where the run wrote its outputs): episodes of two runs with the same
@@ -48,6 +50,28 @@ def run_key(run_dir: Path) -> str:
     return hashlib.sha256(json.dumps(what, sort_keys=True, default=str).encode()).hexdigest()[:16]
 
 
+def run_overrides(run_dir: Path) -> dict[str, str]:
+    """key -> value (as typed) of the run's Hydra overrides (`.hydra/overrides.yaml`) less WHERE_KEYS; {} without."""
+    import yaml
+
+    path = run_dir / ".hydra" / "overrides.yaml"
+    if not path.is_file():
+        return {}
+    out = {}
+    for item in yaml.safe_load(path.read_text()) or []:
+        key, sep, value = str(item).partition("=")
+        key = key.lstrip("+")
+        if sep and not key.startswith("~") and key.split(".")[0] not in WHERE_KEYS:
+            out[key] = value
+    return out
+
+
+def run_overrides_by_key(root: Path) -> dict[str, dict[str, str]]:
+    """`run_overrides` of every finished run below root (as `collect` finds them), by `run_key`."""
+    return {run_key(p.parent): run_overrides(p.parent) for p in sorted(root.rglob("episodes.json"))
+            if "report" not in p.relative_to(root).parts[:1]}
+
+
 def collect(root: Path) -> tuple[list[dict], list[dict]]:
     """(episode rows of finished runs, each with its `run_key`, [{run, error}] of failed ones) below root."""
     rows: list[dict] = []
@@ -73,6 +97,8 @@ def main(argv: list[str]) -> None:
     parser.add_argument("dir", type=Path, help="a run or multirun directory")
     parser.add_argument("--out", type=Path, default=None, help="default: DIR/report")
     parser.add_argument("--seed", type=int, default=0, help="seed of the bootstrap and permutation tests")
+    parser.add_argument("--tensorboard", action="store_true",
+                        help="also export the table as TensorBoard hparams into DIR/tensorboard")
     args = parser.parse_args(argv)
     logging.basicConfig(level=logging.INFO, format="%(levelname)s %(message)s")
     if not args.dir.is_dir():
@@ -96,3 +122,9 @@ def main(argv: list[str]) -> None:
     results = {**report, "failed": failed}
     write_json(out / "results.json", results)
     print(f"report in {out / 'report.md'}; {len(unique)} episodes, {len(failed)} failed runs")
+    if args.tensorboard:
+        from transfer.tb_hparams import write_hparams
+
+        tb = args.dir / "tensorboard"
+        write_hparams(report["rows"], unique, run_overrides_by_key(args.dir), tb)
+        print(f"TensorBoard hparams of {len(report['rows'])} rows in {tb}: tensorboard --logdir {tb}")

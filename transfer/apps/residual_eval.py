@@ -3,13 +3,14 @@
     s2r residual eval model=outputs/residual_fit/x/residual.pt logs=[heldout.mcap]
     s2r residual eval model=residual.pt logs=[heldout.mcap] identified=identified.yaml horizon_s=2
 
-Replays the held-out trajectories (not used for fitting) through every simulator and a
-persistence baseline: one-step error from each logged state, and open-loop error
+Replays the held-out trajectories (not used for fitting) through every simulator (each
+with `set=` on top of its own Params) and a persistence baseline: one-step error from each logged state, and open-loop error
 against horizon from windows every `stride_s` (`transfer.residual.diagnostics`), split by
 contact mode per foot, per joint and per body. Prints the headline table and writes
 `results.json` (`one_step_error` [rad/s] and `open_loop_error_1s` [rad], each
 {nominal, identified (if given), residual, persistence}, `open_loop_base_error_1s` [m],
-`reduction_pct`, and every split under `methods`) and PNG plots into the run directory.
+`reduction_pct`, and every split under `methods`), PNG plots and the same numbers as
+report.md and a self-contained report.html (`transfer.residual.report`) into the run directory.
 """
 
 from __future__ import annotations
@@ -22,8 +23,10 @@ from omegaconf import DictConfig
 
 from robots.graph import load_robot
 from transfer.apps.common import hydra_app
+from transfer.config_nodes import set_values
 from transfer.residual.model import ResidualModel
 from transfer.residual.pipeline import evaluate_from_logs
+from transfer.residual.report import write_report
 
 log = logging.getLogger(__name__)
 
@@ -44,16 +47,17 @@ def format_table(results: dict) -> str:
 
 @hydra_app("residual_eval")
 def main(cfg: DictConfig, out: Path) -> dict:
-    torch.set_num_threads(int(cfg.torch_threads))
+    torch.set_num_threads(cfg.torch_threads)
     graph = load_robot(cfg.robot.name)
     model = ResidualModel.load(cfg.model) if cfg.model else None
     logs = [cfg.logs] if isinstance(cfg.logs, str) else list(cfg.logs)
-    results = evaluate_from_logs(graph, model, logs, cfg.identified, float(cfg.horizon_s), float(cfg.stride_s),
-                                 int(cfg.contact_window), cfg.nthread)
+    results = evaluate_from_logs(graph, model, logs, cfg.identified, cfg.horizon_s, cfg.stride_s,
+                                 cfg.contact_window, cfg.nthread, set_values(cfg))
     print(f"{graph.name} on {results['episodes']} held-out episodes ({', '.join(map(str, logs))})")
     print(format_table(results))
     if cfg.plots:
         from transfer.residual.plots import plot_report
 
         results["plots"] = [str(p) for p in plot_report(results["methods"], out)]
+    write_report(results, out)
     return results

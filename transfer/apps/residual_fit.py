@@ -5,7 +5,7 @@
     s2r residual fit logs=[train.mcap] identified=outputs/sysid/x/identified.yaml
 
 Labels every logged transition with the joint torques that make the nominal (or
-identified) simulator reproduce it, fits a gated ensemble (`transfer.residual`), and
+identified) simulator, with `set=` on top, reproduce it, fits a gated ensemble (`transfer.residual`), and
 writes into the run directory: the model (`residual.pt`, or `out=`), `diagnostics.json`
 (label statistics, validation R² with and without the gate, gate thresholds, the loss
 history, timings) and `results.json` (the same without the history). Use the model with
@@ -22,6 +22,7 @@ from omegaconf import DictConfig, OmegaConf
 
 from robots.graph import load_robot
 from transfer.apps.common import hydra_app
+from transfer.config_nodes import set_values
 from transfer.files import write_json
 from transfer.residual.fit import TrainConfig
 from transfer.residual.pipeline import FitSettings, fit_from_logs
@@ -34,14 +35,14 @@ def settings(cfg: DictConfig) -> FitSettings:
     return FitSettings(
         kind=str(cfg.net.kind), features=None if cfg.net.features is None else tuple(cfg.net.features), hidden=tuple(int(h) for h in cfg.net.hidden),
         members=int(cfg.net.members), train=TrainConfig(**dict(OmegaConf.to_container(cfg.train, resolve=True))),  # type: ignore[arg-type]
-        val_fraction=float(cfg.val_fraction), eps_nm=float(cfg.label.eps_nm), refine=int(cfg.label.refine), newton=int(cfg.label.newton),
+        val_fraction=cfg.val_fraction, eps_nm=float(cfg.label.eps_nm), refine=int(cfg.label.refine), newton=int(cfg.label.newton),
         chunk=int(cfg.label.chunk), quantile=float(cfg.gate.quantile), zero_at=float(cfg.gate.zero_at),
-        identified=cfg.identified, nthread=cfg.nthread)
+        identified=cfg.identified, nthread=cfg.nthread, values=set_values(cfg))
 
 
 @hydra_app("residual_fit")
 def main(cfg: DictConfig, out: Path) -> dict:
-    torch.set_num_threads(int(cfg.torch_threads))
+    torch.set_num_threads(cfg.torch_threads)
     graph = load_robot(cfg.robot.name)
     logs = [cfg.logs] if isinstance(cfg.logs, str) else list(cfg.logs)
     model, report = fit_from_logs(graph, logs, settings(cfg))

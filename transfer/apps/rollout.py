@@ -6,7 +6,8 @@
 
 Each target member (or only `member=<name>`) runs as one Sim of `episodes` environments,
 as `s2r eval` runs it: the member's board, Params and actuator overrides, and a seeded
-initial-state perturbation per episode (Sim seed `seed·1000 + member index`). Every
+initial-state perturbation per episode (Sim seed `seed·1000 + member index`); `set=` goes
+on top of every member's Params (`Target.with_set`: it wins, and is logged with them). Every
 control step is logged (transfer.logs) for `duration_s` (default: the target's):
 time, qpos, qvel, the commanded ctrl, actuator_force, sensordata and foot contacts.
 
@@ -40,7 +41,7 @@ from omegaconf import DictConfig, OmegaConf
 
 from robots.errors import UserError, did_you_mean
 from transfer.apps.common import hydra_app
-from transfer.config_nodes import instantiate
+from transfer.config_nodes import instantiate, set_values
 from transfer.excitation import fixed_base
 from transfer.logs import LogWriter
 from transfer.recorder import columns, episode_meta, label, record, with_touch_sensors
@@ -57,12 +58,12 @@ def main(cfg: DictConfig, out: Path) -> dict:
     from robots.graph import load_robot
 
     graph = load_robot(cfg.robot.name)
-    target = Target.from_config(cfg.target)
+    target = Target.from_config(cfg.target).with_set(set_values(cfg))
     target.check_robot(graph.name)
     members = _members(target, cfg.member)
     path = Path(cfg.out) if cfg.out else out / "rollouts.mcap"
     duration = float(cfg.duration_s if cfg.duration_s is not None else target.duration_s)
-    episodes, seed = int(cfg.episodes), int(cfg.seed)
+    episodes, seed = cfg.episodes, cfg.seed
     noise = {"qpos_std": float(cfg.noise.qpos_std), "qvel_std": float(cfg.noise.qvel_std)}
     base = cfg.controller.get("base", "standing")
     floor = str(cfg.get("floor", "member"))
@@ -70,7 +71,8 @@ def main(cfg: DictConfig, out: Path) -> dict:
         raise UserError(f"floor={floor}: unknown; floor=member (the member's board) or floor=flat (the flat floor)")
     start, rows = time.perf_counter(), 0
     with LogWriter(path, float_dtype=np.dtype(cfg.log.float_dtype), flush_every_s=float(cfg.log.flush_every_s),
-                   view_hz=float(cfg.log.view_hz), overwrite=bool(cfg.overwrite)) as writer:
+                   view_hz=float(cfg.log.view_hz), overwrite=bool(cfg.overwrite),
+                   foxglove_3d=bool(cfg.log.get("foxglove_3d", True))) as writer:
         for n, (k, member) in enumerate(members):
             variant = with_touch_sensors(member.robot_variant(graph))
             if base == "fixed":

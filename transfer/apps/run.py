@@ -4,7 +4,7 @@
     s2r run robot=hopper controller=hop duration_s=5 'set={body/body/mass:1.2}'
 
 Prints forward speed, distance and falls, writes `results.json` (`speed_cm_s`, `falls`,
-`distance_m`, ...), `trajectory.png`, and `video.mp4` where offscreen rendering works.
+`distance_m`, `set`: the Params of `set=` read back from the sim, ...), `trajectory.png`, and `video.mp4` where offscreen rendering works.
 """
 
 from __future__ import annotations
@@ -21,7 +21,7 @@ from transfer.apps.common import hydra_app
 from transfer.config_nodes import instantiate, parameter_set, terrain_spec
 from transfer.episodes import measured_mean, run_episode, summarize
 from transfer.plots import plot_trajectory
-from transfer.sim import Sim
+from transfer.sim import Sim, read_set
 
 log = logging.getLogger(__name__)
 
@@ -30,12 +30,12 @@ log = logging.getLogger(__name__)
 def main(cfg: DictConfig, out: Path) -> dict:
     graph = load_robot(cfg.robot.name)
     terrain = terrain_spec(cfg)
-    sim = Sim(graph, num_envs=int(cfg.num_envs), terrain=terrain, nthread=cfg.nthread, seed=int(cfg.seed))
+    sim = Sim(graph, num_envs=cfg.num_envs, terrain=terrain, nthread=cfg.nthread, seed=cfg.seed)
     pset = parameter_set(cfg)
     if pset:
         sim.apply(pset)
     controller = instantiate(cfg.controller, graph=graph, model=sim.model)
-    ep = run_episode(sim, controller, float(cfg.duration_s))
+    ep = run_episode(sim, controller, cfg.duration_s)
     ground = sim.ground_height(ep.base_pos[..., 0], ep.base_pos[..., 1])
     m = summarize(ep, ground)
     results = {
@@ -50,6 +50,7 @@ def main(cfg: DictConfig, out: Path) -> dict:
         "diverged_episodes": int(m["diverged"].sum()),
         "episodes": sim.num_envs,
         "energy_j": float(np.mean(m["energy_j"])),
+        "set": read_set(sim, pset),
     }
     length = body_length_m(sim.model, graph.meta.base_body or sim.model.body(1).name)
     results.update(body_length_m=length, speed_body_lengths_s=results["speed_cm_s"] / 100 / length if length else None)

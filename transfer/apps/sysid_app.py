@@ -17,10 +17,15 @@ names nothing are one-line errors), fits with `method`:
 - all: the regressor where the logs allow it (its identified values start the
   trajectory fit, its report is kept), then trajectory matching of every Param.
 
+`set={addr: value}` is written into the model the windows replay in before the fit
+(`build_problem(values=...)`): the nominal a fitted Param starts from, and the value of
+every Param not fitted; `results.json` records it (`set`) as that model holds it.
+
 Prints one line per Param (estimate, 95 % interval, truth and error when the logs record
 the values in force, identifiable); a Param the logs cannot determine is printed as
 "not identified" with the reason, never as a number. Writes `identified.yaml` (the
 estimate), `dr.yaml` (the DR config centred on it, as `dr=from_sysid` builds it),
+`report.md` and a self-contained `report.html` (the table above and a plot, `sysid.report`),
 `sysid_report/report.html` (mujoco.sysid's report on a few windows, with `report=true`)
 and `results.json`: `runtime_s` and, per Param address, `estimate`, `ci`,
 `identifiable` and `truth` when known.
@@ -39,6 +44,7 @@ from omegaconf import DictConfig, OmegaConf
 
 from robots.errors import UserError, check_keys
 from transfer.apps.common import hydra_app
+from transfer.config_nodes import parameter_set
 
 log = logging.getLogger(__name__)
 METHODS = ("trajectory", "delay", "regressor", "all")
@@ -65,9 +71,9 @@ def main(cfg: DictConfig, out: Path) -> dict:
     noise_cfg = _mapping(cfg.get("noise"), "noise")
     check_keys(noise_cfg, [f.name for f in dataclasses.fields(Noise)], "noise")
     noise = Noise(**noise_cfg)
-    problem = build_problem(graph, episodes, params, float(cfg.window_s), bounds, noise,
-                            None if cfg.max_windows is None else int(cfg.max_windows), needs)
-    rng = np.random.default_rng(int(cfg.seed))
+    pset = parameter_set(cfg)  # set=: written into the replay model, the nominal the fit starts from
+    problem = build_problem(graph, episodes, params, cfg.window_s, bounds, noise, cfg.max_windows, needs, pset)
+    rng = np.random.default_rng(cfg.seed)
     estimate = fit(problem, method, cfg, rng)
     runtime = time.perf_counter() - t0
     print(table(estimate, problem.duration_s, runtime))
@@ -77,9 +83,19 @@ def main(cfg: DictConfig, out: Path) -> dict:
     (out / "dr.yaml").write_text(yaml.safe_dump(estimate.to_dr(**to_dr), sort_keys=False))
     if cfg.get("report") and method != "regressor":
         _report(problem, estimate, out, cfg)
+    from sysid.report import write_summary
+
+    write_summary(estimate, out, runtime, problem.duration_s)
     log.info("identified values in %s; DR: dr=from_sysid sysid_result=%s", out / "identified.yaml",
              out / "identified.yaml")
-    return results(estimate, runtime, problem.duration_s)
+    return {**results(estimate, runtime, problem.duration_s), "set": _in_model(pset, problem.model)}
+
+
+def _in_model(pset, model) -> dict:
+    """{address: values} of pset's Params as the replay model holds them."""
+    from robots.params import resolve
+
+    return {address: resolve(address, model).nominal(model).tolist() for address in pset.values}
 
 
 def _mapping(node, name: str) -> dict:

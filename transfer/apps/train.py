@@ -17,7 +17,9 @@ of `run_dir` and continues with the same iteration count.
 
 results.json: `wall_time_s`, `env_steps`, `iterations`, `success_rate`, `speed_cm_s` (final
 nominal evaluation), `time_to_walk_s` (wall time when nominal success first reached
-`walk_success_rate`; null if never), and the progress history.
+`walk_success_rate`; null if never), `set` (the Params of `set=` as the training env
+simulates them: pinned after the DR's draws, and applied in every nominal check), and
+the progress history.
 """
 
 from __future__ import annotations

@@ -10,7 +10,8 @@ the episodes for early stopping and the gate, labels every transition against th
 nominal simulator or, with `identified`, the identified one (`transfer.residual.labels`),
 fits and calibrates the model (`transfer.residual.fit`). The model file remembers the
 Params it was fitted against (`base_values`), and evaluation applies them to the
-"residual" simulator.
+"residual" simulator. `values` (the apps' `set=`) go on top of the identified Params in
+fitting (and so into `base_values`), and on top of every simulator's in evaluation: they win.
 
 `evaluate_from_logs` scores persistence, nominal, identified (if given) and nominal (or
 identified) + residual on held-out logs (`transfer.residual.diagnostics`) and puts the
@@ -33,6 +34,7 @@ import torch
 
 from robots.errors import UserError
 from robots.graph import BodyGraph
+from transfer.parameter_set import overlay
 from transfer.residual.data import Transitions, identified_values, load_logs, split_episodes
 from transfer.residual.diagnostics import Method, compare
 from transfer.residual.features import JointLayout
@@ -62,6 +64,7 @@ class FitSettings:
     zero_at: float = 2.0
     identified: str | None = None  # identified.yaml: fit against the identified simulator
     nthread: int | None = 1
+    values: dict = field(default_factory=dict)  # ParameterSet entries on top of identified's (set=)
 
 
 def fit_from_logs(graph: BodyGraph, logs: Sequence[str | Path], s: FitSettings = FitSettings()
@@ -69,7 +72,8 @@ def fit_from_logs(graph: BodyGraph, logs: Sequence[str | Path], s: FitSettings =
     """A fitted, gated model and its diagnostics report (timings, label fit, validation)."""
     t0 = time.perf_counter()
     episodes, setup = load_logs(logs, graph, s.nthread)
-    setup = setup.with_values(identified_values(s.identified))
+    ident = identified_values(s.identified)
+    setup = setup.with_values(overlay(ident, s.values))
     train_eps, val_eps = split_episodes(episodes, s.val_fraction, np.random.default_rng(s.train.seed))
     train, val = Transitions.from_episodes(train_eps), Transitions.from_episodes(val_eps) if val_eps else None
     layout = JointLayout.from_model(setup.graph, setup.sim(1).model)
@@ -88,7 +92,7 @@ def fit_from_logs(graph: BodyGraph, logs: Sequence[str | Path], s: FitSettings =
         "transitions": {"train": len(train), "val": 0 if val is None else len(val)},
         "labels": {"mean_abs_nm": float(np.nanmean(np.abs(tau))), "per_joint_std_nm": dict(zip(layout.names, np.nanstd(tau, 0).tolist())),
                    "fit_vel_error": float(np.nanmean(fit_err)), "unlabelled": int(np.isnan(tau[:, 0]).sum())},
-        "training": training, "against": "identified" if setup.values else "nominal", "base_values": setup.values,
+        "training": training, "against": ("identified" if ident else "nominal") + (" + set" if s.values else ""), "base_values": setup.values,
         "seconds": {"read": t1 - t0, "label": t2 - t1, "fit": t3 - t2, "total": t3 - t0},
     }
     return model, report
@@ -96,23 +100,24 @@ def fit_from_logs(graph: BodyGraph, logs: Sequence[str | Path], s: FitSettings =
 
 def evaluate_from_logs(graph: BodyGraph, model: ResidualModel | None, logs: Sequence[str | Path],
                        identified: str | None = None, horizon_s: float = 1.0, stride_s: float = 0.25,
-                       contact_window: int = 2, nthread: int | None = 1) -> dict:
+                       contact_window: int = 2, nthread: int | None = 1, values: dict | None = None) -> dict:
     """Headline numbers and the full comparison on held-out logs (see module docstring)."""
     if horizon_s < 1.0:
         raise UserError(f"horizon_s={horizon_s}: the 1 s open-loop error needs horizon_s >= 1")
     t0 = time.perf_counter()
     episodes, setup = load_logs(logs, graph, nthread)
-    methods = {"nominal": Method(setup)}
+    values = dict(values or {})
+    methods = {"nominal": Method(setup.with_values(values))}
     ident = identified_values(identified)
     if ident:
-        methods["identified"] = Method(setup.with_values(ident))
+        methods["identified"] = Method(setup.with_values(overlay(ident, values)))
     if model is not None:
         base = dict(model.config.get("base_values") or {})
         if base and model.config.get("robot") != graph.name:
             log.warning("the residual was fitted on %s against Params %s: not applied to %s",
                         model.config.get("robot"), base, graph.name)
             base = {}
-        methods["residual"] = Method(setup.with_values(base), ResidualHook(model))
+        methods["residual"] = Method(setup.with_values(overlay(base, values)), ResidualHook(model))
     layout = JointLayout.from_model(setup.graph, setup.sim(1).model)
     report = compare(methods, episodes, layout, horizon_s, stride_s, contact_window)
     dt = graph.meta.control_dt_s

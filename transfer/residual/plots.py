@@ -6,20 +6,18 @@ One line or bar group per method (persistence, nominal, identified, residual), i
 same colours in every figure. Files: `open_loop.png` (joint position [rad] and base
 position [m] error against horizon), `per_joint.png` (one-step joint velocity error),
 `contact.png` (one-step error of each foot's leg by contact mode), `per_body.png` (body
-position error at the end of the open-loop window).
+position error at the end of the open-loop window). Figures are `matplotlib.figure.Figure`
+objects saved directly: no pyplot, no backend switch at import.
 """
 
 from __future__ import annotations
 
 from pathlib import Path
 
-import matplotlib
+import numpy as np
+from matplotlib.figure import Figure
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-
-from transfer.residual.diagnostics import MODES  # noqa: E402
+from transfer.residual.diagnostics import MODES
 
 COLORS = {"persistence": "tab:gray", "nominal": "tab:red", "identified": "tab:orange", "residual": "tab:blue"}
 
@@ -43,7 +41,8 @@ def plot_report(report: dict, out: Path) -> list[Path]:
     out = Path(out)
     paths = []
     methods = list(report)
-    fig, axes = plt.subplots(1, 2, figsize=(10, 3.6))
+    fig = Figure(figsize=(10, 3.6))
+    axes = fig.subplots(1, 2)
     for name in methods:
         ol = report[name]["open_loop"]
         t = ol["horizon_s"]
@@ -60,36 +59,35 @@ def plot_report(report: dict, out: Path) -> list[Path]:
     fig.tight_layout()
     paths.append(out / "open_loop.png")
     fig.savefig(paths[-1], dpi=110)
-    plt.close(fig)
 
     joints = list(report[methods[0]]["one_step"]["per_joint_vel_rad_s"])
-    fig, ax = plt.subplots(figsize=(10, 3.4))
+    fig = Figure(figsize=(10, 3.4))
+    ax = fig.subplots()
     _bars(ax, joints, {m: [report[m]["one_step"]["per_joint_vel_rad_s"][j] for j in joints] for m in methods},
           "one-step joint velocity error [rad/s]")
     fig.tight_layout()
     paths.append(out / "per_joint.png")
     fig.savefig(paths[-1], dpi=110)
-    plt.close(fig)
 
     contact = report[methods[0]]["one_step"].get("contact")
     if contact:
         groups = [f"{foot} {mode}" for foot in contact for mode in MODES]
         series = {m: [report[m]["one_step"]["contact"][f][mode]["joint_vel_rad_s"] for f in contact for mode in MODES]
                   for m in methods}
-        fig, ax = plt.subplots(figsize=(10, 3.4))
+        fig = Figure(figsize=(10, 3.4))
+        ax = fig.subplots()
         _bars(ax, groups, series, "one-step leg joint velocity error [rad/s]")
         fig.tight_layout()
         paths.append(out / "contact.png")
         fig.savefig(paths[-1], dpi=110)
-        plt.close(fig)
 
     bodies = list(report[methods[0]]["open_loop"].get("per_body_pos_m_end", {}))
     if bodies:
-        fig, ax = plt.subplots(figsize=(10, 3.4))
+        fig = Figure(figsize=(10, 3.4))
+        ax = fig.subplots()
         _bars(ax, bodies, {m: [report[m]["open_loop"].get("per_body_pos_m_end", {}).get(b) for b in bodies]
                            for m in methods}, "open-loop body position error at the end [m]")
         fig.tight_layout()
         paths.append(out / "per_body.png")
         fig.savefig(paths[-1], dpi=110)
-        plt.close(fig)
     return paths
