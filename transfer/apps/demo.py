@@ -99,7 +99,8 @@ def main(cfg: DictConfig, out: Path) -> dict:
         from transfer.apps.sysid_demo import sysid_demo
 
         print(f"\nsystem identification: the {target.name} robot recorded under the standing excitation")
-        identified = sysid_demo(out / "sysid", graph.name, target.name, nthread=cfg.nthread)
+        identified = sysid_demo(out / "sysid", graph.name, target.name, max_windows=cfg.sysid_windows,
+                                nthread=cfg.nthread)
         print(sysid_summary(identified))
     runs = {
         "dr": (out / "policy", [f"dr={cfg.train_dr}", f"max_iterations={cfg.train_iterations}"]),

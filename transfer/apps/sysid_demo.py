@@ -10,7 +10,7 @@ actuators, on the flat floor: `floor=flat`, the world sysid replays in) is recor
 multisine excitation for `episodes` x `duration_s` seconds with sensor noise, exactly as
 `s2r rollout` does (0.05 rad: at 0.1 rad the feet slip on littledog_b's 0.7 friction,
 which no window replay follows), and `s2r sysid` (trajectory matching on `max_windows` windows of
-0.5 s, two thirds of its default, for time) fits `params` to that log. The
+0.5 s, fewer than its default 48, for time: `sysid_windows` of demo.yaml) fits `params` to that log. The
 demo then trains a policy under `dr=from_sysid` around the estimate and evaluates it on
 the held-out table beside the others. The command line equivalent:
 
