@@ -124,3 +124,12 @@ def test_help_lists_every_registered_command_and_each_resolves_to_an_app(tmp_pat
         assert callable(importlib.import_module(module).main), words
     for name, (module, _) in UTILITIES.items():
         assert callable(importlib.import_module(module).main), name
+
+
+def test_hydra_flags_after_the_overrides_still_work(tmp_path):
+    """`--cfg job` prints the composed config, with the user search path added before the flag."""
+    res = s2r("run", "robot=hopper", "duration_s=0.5", "--cfg", "job", cwd=tmp_path)
+    assert res.returncode == 0, res.stderr[-2000:]
+    cfg = yaml.safe_load(res.stdout)
+    assert cfg["robot"]["name"] == "hopper" and cfg["duration_s"] == 0.5
+    assert not (tmp_path / "outputs").exists()  # printed, not run

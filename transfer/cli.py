@@ -140,7 +140,8 @@ def _with_user_configs(args: list[str]) -> list[str]:
     generated = generate_missing(named(args, "robot"), targets, [CONFIG_DIR, *dirs])
     dirs += [generated] if generated is not None else []
     if dirs:
-        args = [*args, f"hydra.searchpath=[{','.join(f'file://{d}' for d in dirs)}]"]
+        # first: after a flag such as `--cfg job` an override would be read as its value
+        args = [f"hydra.searchpath=[{','.join(f'file://{d}' for d in dirs)}]", *args]
     return args
 
 
