@@ -15,6 +15,15 @@ trunk stands level. The seed bends the last two joints of each leg by (+0.3, -0.
 which keeps a straight leg out of its singularity and picks the knee-behind-hip branch
 where the limits allow both.
 
+Armature: a URDF has no rotor inertia, and an MJCF often none; a hinge without armature
+gets ARMATURE_S2 × its torque limit (`default_armature`). Without it the stance legs
+slide: MuJoCo solves contact forces with the mass matrix M, then implicitfast integrates
+velocities with M + h·kd, so where h·kd is not small next to a joint's inertia M_ii the
+velocity the contact asked for is not the one integrated. A bare knee has h·kd/M_ii
+about 2 on every example-robot-data quadruped (0.66 on LittleDog with its armature), and
+ANYmal B's stance feet slid backward at 12 cm/s at 0.36 of the friction force. The
+reflected rotor inertia is real, and large next to a light shank.
+
 Gains: see `actuator_entries`. The stance torque is the static one with the weight
 shared by the feet in least-norm fashion (`stance_torques`); a robot whose stance needs
 more than a torque limit is reported, not fixed.
@@ -36,6 +45,11 @@ STABLE_KP = 0.25  # kp <= STABLE_KP·M_ii/dt²: ω·dt <= 0.5 for the explicit p
 STANCE_SAG_RAD = 0.05  # kp >= stance torque / STANCE_SAG_RAD
 PLACEHOLDER_FACTOR = 20.0  # an effort limit over this many times weight x half the stance depth is a placeholder
 STAND_FRACTION = 0.75  # foot depth below the hip / leg reach
+ARMATURE_S2 = 4e-4
+"""Default armature per N·m of torque limit [kg·m²/(N·m) = s²]: an unloaded drive
+accelerates its reflected rotor at 1 / ARMATURE_S2 = 2500 rad/s² at peak torque. Menagerie's
+Unitree Go1/Go2/A1 (0.01 kg·m², 23.7 N·m: 4.2e-4) and LittleDog (5e-4 kg·m², 1.47 N·m:
+3.4e-4) agree over three decades of torque."""
 LIMIT_MARGIN = 0.05  # fraction of a joint range the nominal pose keeps clear (at most 0.1)
 _JOINT_TYPES = (int(mujoco.mjtJoint.mjJNT_HINGE), int(mujoco.mjtJoint.mjJNT_SLIDE))
 _FREE = int(mujoco.mjtJoint.mjJNT_FREE)
@@ -240,6 +254,14 @@ def _summary(items: dict[str, str]) -> str:
     return "; ".join(f"{', '.join(names)}: {value}" for value, names in by_value.items())
 
 
+def default_armature(model: mujoco.MjModel, joint: int, torque_limit_nm: float) -> float:
+    """The joint's own armature, else ARMATURE_S2 · torque limit for a hinge [kg·m²]; see the module docstring."""
+    own = float(model.dof_armature[model.jnt_dofadr[joint]])
+    if own > 0 or int(model.jnt_type[joint]) != int(mujoco.mjtJoint.mjJNT_HINGE):
+        return own
+    return float(f"{ARMATURE_S2 * torque_limit_nm:.3g}")
+
+
 def actuator_entries(
     model: mujoco.MjModel,
     qpos: np.ndarray,
@@ -252,6 +274,7 @@ def actuator_entries(
 
     kp = max(torque limit / GAIN_ANGLE_RAD, stance torque / STANCE_SAG_RAD), at most
     STABLE_KP·M_ii/dt²; kd = kp / KD_RATIO; an authored position actuator's kp, kd win.
+    M_ii includes the armature, `default_armature` where the model has none.
     """
     data = mujoco.MjData(model)
     data.qpos[:] = qpos
@@ -265,6 +288,7 @@ def actuator_entries(
     weak: dict[str, str] = {}
     defaulted: list[str] = []
     placeholders: dict[str, str] = {}
+    armatures: dict[str, str] = {}
     groups: dict[tuple, list[str]] = {}
     for j in _actuated(model):
         name, dof = model.joint(j).name, model.jnt_dofadr[j]
@@ -279,10 +303,14 @@ def actuator_entries(
             limit = default_limit
         if abs(stance[dof]) > limit:
             weak[name] = f"{abs(stance[dof]):.3g} > {limit:g} N·m"
+        armature = default_armature(model, j, limit)
+        if armature != model.dof_armature[dof]:
+            armatures[name] = f"{armature:g} kg·m²"
+        inertia = mass_matrix[dof, dof] + armature - model.dof_armature[dof]  # armature is diagonal
         kp, kd = hints["gains"].get(name, (0.0, 0.0))
         if name not in hints["gains"]:
             kp = max(limit / GAIN_ANGLE_RAD, abs(stance[dof]) / STANCE_SAG_RAD)
-            cap = STABLE_KP * mass_matrix[dof, dof] / model.opt.timestep**2
+            cap = STABLE_KP * inertia / model.opt.timestep**2
             if kp > cap:
                 capped[name] = f"{kp:.3g} -> {cap:.3g}" + (
                     " (effort limit a placeholder?)" if kp > 10 * cap else ""
@@ -295,7 +323,7 @@ def actuator_entries(
             kd,
             limit,
             velocity.get(name, 0.0),
-            float(model.dof_armature[dof]),
+            armature,
             float(model.dof_damping[dof]),
             float(model.dof_frictionloss[dof]),
         )
@@ -310,6 +338,11 @@ def actuator_entries(
         notes.append(
             f"effort limits over {PLACEHOLDER_FACTOR:g}x the robot's weight x half the stance depth taken for "
             f"placeholders and set to {default_limit:g} N·m: {_summary(placeholders)}; set the real values in robot.yaml"
+        )
+    if armatures:
+        notes.append(
+            f"no armature: reflected rotor inertia set to {ARMATURE_S2:g} s² x torque limit "
+            f"(keeps the stance feet from sliding under implicit PD damping) at {_summary(armatures)}"
         )
     if weak:
         notes.append(f"the nominal stance needs more than the torque limit at {_summary(weak)}")

@@ -30,8 +30,10 @@ What is decided, and how:
     kp = torque limit / 0.3 rad, raised where the stance torque would sag the joint more
     than 0.05 rad, capped at 0.25·M_ii/dt² (M_ii: the joint's inertia in the nominal
     pose, armature included) as MuJoCo integrates the position gain explicitly; kd =
-    kp / 20. An MJCF's own position actuators give kp and kd instead. Armature, damping
-    and friction loss are the model's, copied so robot.yaml keeps them.
+    kp / 20. An MJCF's own position actuators give kp and kd instead. Damping and
+    friction loss are the model's, copied so robot.yaml keeps them; so is armature, and a
+    hinge without any gets 4e-4 s² x its torque limit (reflected rotor inertia: without it
+    the stance feet slide under implicit PD damping; `robots.import_pose`).
   * Repairs (`robots.import_fixes`): package:// and relative mesh paths, .dae meshes
     dropped, invalid or missing inertias, round mesh feet made spheres, self-collision
     off; the integrator becomes implicitfast (PD damping implicit, stable at 2 ms).

@@ -169,6 +169,19 @@ def test_urdf_with_defects_imports_and_stands(tmp_path, caplog, rng):
     act = graph.joint("FL_knee").actuator
     assert act.torque_limit_nm == 4.0 and act.velocity_limit_rad_s == 20.0
     assert act.kp == pytest.approx(act.kd * 20, rel=0.01)
+    # no armature in a URDF: each hinge gets a reflected rotor inertia of 4e-4 s² x 4 N·m, so
+    # implicit PD damping stays small next to the knee's inertia (else the stance feet slide)
+    assert all(graph.joint(f"{p}_{j}").actuator.armature == pytest.approx(1.6e-3)
+               for p in LEGS for j in ("abd", "flex", "knee"))
+    assert "no armature: reflected rotor inertia set to" in (folder / "robot.yaml").read_text()
+    knee = model.jnt_dofadr[model.joint("FL_knee").id]
+    assert model.dof_armature[knee] == pytest.approx(1.6e-3)
+    data = mujoco.MjData(model)
+    mujoco.mj_resetDataKeyframe(model, data, model.key("nominal").id)
+    mujoco.mj_forward(model, data)
+    mass_matrix = np.zeros((model.nv, model.nv))
+    mujoco.mj_fullM(model, data, mass_matrix)
+    assert model.opt.timestep * act.kd / mass_matrix[knee, knee] < 1.0
 
     # the feet touch the ground in the nominal pose, under the hips
     data = mujoco.MjData(model)
@@ -211,6 +224,7 @@ def test_mjcf_keeps_keyframe_and_gains(tmp_path, rng):
     assert graph.meta.nominal_angle("HR_knee") == -1.2 and graph.meta.nominal_angle("FL_flex") == 0.6
     act = graph.joint("FL_knee").actuator
     assert (act.kp, act.kd, act.torque_limit_nm) == (12.0, 0.3, 3.0)
+    assert act.armature == pytest.approx(4e-4 * 3.0)  # none authored: the default
     model = graph.compile()  # the source's floor and actuators are gone: no name clashes
     assert [model.geom(g).name for g in range(model.ngeom) if model.geom_bodyid[g] == 0] == ["terrain"]
     assert model.nu == 8 and check_limits(model, graph.nominal_qpos(model)) == []
@@ -244,6 +258,16 @@ def test_solo12_from_example_robot_data(tmp_path, rng):
     assert "- trot" in (tmp_path / "configs" / "controller" / "solo12.yaml").read_text()  # legs the trot drives
     names = [model.geom(g).name for g in range(model.ngeom)]
     assert all(names) and len(set(names)) == len(names)  # every geom a Param: geom/.*/friction reaches all
+
+
+def test_authored_armature_is_kept(tmp_path):
+    legs = "".join(MJCF_LEG.format(p=p, x=x, y=y) for p, (x, y) in LEGS.items())
+    legs = legs.replace('axis="0 1 0"', 'axis="0 1 0" armature="0.002"')
+    qpos = "0 0 0.25 1 0 0 0 " + " ".join("0.6 -1.2" for _ in LEGS)
+    source = tmp_path / "mjbot.xml"
+    source.write_text(MJCF.format(legs=legs, actuators="", qpos=qpos))
+    graph = load_robot(import_robot(source, "mjbot", dest_root=tmp_path / "out") / "robot.yaml")
+    assert all(a.armature == 0.002 for a in graph.meta.actuators)
 
 
 def _error(source: Path, **kwargs) -> str:

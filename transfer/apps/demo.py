@@ -23,13 +23,14 @@
 5. Residual dynamics: target logs under a DC-motor torque–speed line plus joint friction
    (no Param models it), a gated residual fitted on them, and its one-step and 1 s
    open-loop error against the nominal simulator on held-out logs.
-`results.json` holds the tour's `tour` rows and the evaluation's `rows`.
+`results.json` holds the tour's `tour` rows, the evaluation's `rows` and the `seconds` of each phase.
 """
 
 from __future__ import annotations
 
 import json
 import logging
+import time
 from pathlib import Path
 
 import numpy as np
@@ -58,7 +59,9 @@ UNBOUNDED_S = 10**7
 
 @hydra_app("demo")
 def main(cfg: DictConfig, out: Path) -> dict:
+    phase = _Phases(5 if cfg.residual else 4)
     graph = load_robot(cfg.robot.name)
+    phase("the trot tour over one board of each class")
     boards = [TerrainSpec(kind=k, height_cm=0.0 if k == "flat" else float(cfg.height_cm), seed=int(cfg.seed))
               for k in cfg.boards]
     sim = Sim(graph, num_envs=len(boards), terrain=boards, nthread=cfg.nthread, seed=int(cfg.seed))
@@ -89,16 +92,13 @@ def main(cfg: DictConfig, out: Path) -> dict:
     trained: dict = {}
     shipped = _shipped_dir(cfg, graph.name)
     use_shipped = not cfg.retrain and all((shipped / m / "policy.json").is_file() for m in _wanted(cfg))
-    if use_shipped:
-        print(f"\npolicies: shipped in {shipped} (made by `s2r demo retrain=true`; see made_by.json)")
-    elif not cfg.retrain and _wanted(cfg):
-        print(f"\npolicies: none shipped for {graph.name} in {shipped}: training them here")
     identified = None
+    phase("system identification" if cfg.sysid and "sysid" in _wanted(cfg) else "no system identification")
     if cfg.sysid and "sysid" in _wanted(cfg):
         from transfer.apps.sysid_demo import summary as sysid_summary
         from transfer.apps.sysid_demo import sysid_demo
 
-        print(f"\nsystem identification: the {target.name} robot recorded under the standing excitation")
+        print(f"the {target.name} robot recorded under the standing excitation")
         identified = sysid_demo(out / "sysid", graph.name, target.name, max_windows=cfg.sysid_windows,
                                 nthread=cfg.nthread)
         print(sysid_summary(identified))
@@ -110,6 +110,11 @@ def main(cfg: DictConfig, out: Path) -> dict:
             f"dr={cfg.train_dr}", "adapt=rma", f"max_iterations={cfg.adapt_iterations}",
             f"adapt.student.iterations={cfg.adapt_student_iterations}", f"adapt.student.time_budget_s={UNBOUNDED_S}"]),
     }
+    phase("the learned methods: " + ("shipped checkpoints" if use_shipped else "training them"))
+    if use_shipped:
+        print(f"policies: shipped in {shipped} (made by `s2r demo retrain=true`; see made_by.json)")
+    elif not cfg.retrain and _wanted(cfg):
+        print(f"policies: none shipped for {graph.name} in {shipped}: training them here")
     for name in _wanted(cfg):
         run_dir, extra = runs[name]
         if use_shipped:
@@ -126,12 +131,17 @@ def main(cfg: DictConfig, out: Path) -> dict:
         print(f"\nsmall checkpoints of these policies in {out / 'checkpoints'}; to ship them: "
               f"rm -r {shipped} && cp -r {out / 'checkpoints'} {shipped}")
 
-    print(f"\nheld-out target {target.name}: {len(target.members)} members x {cfg.episodes} episodes, "
+    phase(f"the held-out evaluation on {target.name}")
+    print(f"held-out target {target.name}: {len(target.members)} members x {cfg.episodes} episodes, "
           f"methods {', '.join(m.name for m in methods)}")
     episodes = []
-    for method in methods:
+    started = time.perf_counter()
+    for k, method in enumerate(methods, 1):
         episodes += evaluate(graph, target, method.make_controller, method.name, int(cfg.episodes), int(cfg.seed),
                              cfg.nthread)
+        spent = time.perf_counter() - started
+        print(f"  {method.name}: done ({k}/{len(methods)} methods, {spent:.0f} s, "
+              f"ETA {spent / k * (len(methods) - k):.0f} s)", flush=True)
     report = write_report(episodes, out / "heldout", f"{graph.name} on {target.name}", np.random.default_rng(0))
     print(format_table(report["rows"]))
     print(f"report in {out / 'heldout' / 'report.md'}")
@@ -139,13 +149,39 @@ def main(cfg: DictConfig, out: Path) -> dict:
     if cfg.residual:
         from transfer.residual.demo import residual_demo, summary
 
-        print("\nresidual dynamics: target logs (DC-motor torque-speed line + joint friction), fit, held-out error")
+        phase("residual dynamics")
+        print("residual dynamics: target logs (DC-motor torque-speed line + joint friction), fit, held-out error")
 
         actuators = Target.from_config(target_config(graph.name, "littledog_actuators"))
         residual = residual_demo(out / "residual", actuators, nthread=cfg.nthread)
         print(summary(residual))
+    phase.done()
     return {"robot": graph.name, "methods": [m.name for m in methods], "tour": tour, "training": trained,
-            "sysid": identified, "residual": residual, **report}
+            "sysid": identified, "residual": residual, "seconds": phase.seconds, **report}
+
+
+class _Phases:
+    """Numbered phase headings with the elapsed time; `seconds` per phase for results.json."""
+
+    def __init__(self, count: int):
+        self.count, self.k, self.t0 = count, 0, time.perf_counter()
+        self.seconds: dict[str, float] = {}
+        self._name, self._start = "", self.t0
+
+    def __call__(self, name: str) -> None:
+        self._close()
+        self.k += 1
+        self._name, self._start = name, time.perf_counter()
+        print(f"\n[{self.k}/{self.count}] {name} ({self._start - self.t0:.0f} s elapsed)", flush=True)
+
+    def _close(self) -> None:
+        if self._name:
+            self.seconds[self._name] = time.perf_counter() - self._start
+
+    def done(self) -> None:
+        self._close()
+        self.seconds["total"] = time.perf_counter() - self.t0
+        print(f"\ndemo done in {self.seconds['total']:.0f} s", flush=True)
 
 
 def _wanted(cfg: DictConfig) -> list[str]:
