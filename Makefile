@@ -11,7 +11,7 @@ LOCK_DATE ?= 2026-12-16
 # where torch's CPU wheel lies (pip also reads PIP_FIND_LINKS / PIP_EXTRA_INDEX_URL,
 # e.g. https://download.pytorch.org/whl/cpu on a machine without the local wheel)
 TORCH_WHEELS ?= /opt/wheels
-UV_COMPILE = $(BIN)/uv pip compile pyproject.toml lock.in --extra dev --extra robots --extra export --extra slurm --extra ray --extra optuna \
+UV_COMPILE = $(BIN)/uv pip compile pyproject.toml lock.in --extra dev --extra robots --extra export --extra slurm --extra ray --extra optuna --extra bench \
 	--python-version 3.11 --python-platform x86_64-manylinux_2_28 --exclude-newer $(LOCK_DATE) \
 	--find-links $(TORCH_WHEELS) --custom-compile-command "make lock" --no-progress --quiet
 

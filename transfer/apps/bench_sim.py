@@ -10,6 +10,18 @@ set-points written each step and observations read back (joint positions and
 velocities, base height and orientation, as a policy would see them). Trials alternate
 raw and framework so both see the same machine load; the median of `repeats` is kept.
 Prints env steps/s and physics steps/s of both and their ratio (framework / raw).
+
+    s2r bench sim peer=gymnasium           # needs the bench extra: pip install 'sim2real-transfer[bench]'
+
+`peer=gymnasium` also times what a CPU user would pick instead, at `peer_num_envs`
+environments: gymnasium's SyncVectorEnv and AsyncVectorEnv (one worker process per env)
+of `transfer.gym_peer.MjModelEnv`, which steps like gymnasium's MujocoEnv. All three run
+the same compiled model (nominal Params, `set=` written over them; no per-env
+randomization, which the peers lack), keyframe, substeps and controls; the framework is a
+`Sim` reading the observations above, the peers return qpos and qvel. Trials alternate
+framework, sync and async; results.json gets `peer_*_env_steps_s` and
+`framework_over_sync` / `framework_over_async` (framework env steps/s over the peer's).
+The peers' workers fork before this process starts any physics threads.
 """
 
 from __future__ import annotations
@@ -22,10 +34,13 @@ import numpy as np
 from mujoco.batch import Batch
 from omegaconf import DictConfig
 
-from robots.graph import load_robot
+from robots.errors import UserError, did_you_mean
+from robots.graph import NOMINAL_KEY, BodyGraph, load_robot
 from transfer.apps.common import hydra_app
 from transfer.config_nodes import parameter_set
+from transfer.parameter_set import ParameterSet
 from transfer.sim import Sim, read_set
+from transfer.terrain import compile_world
 
 log = logging.getLogger(__name__)
 
@@ -35,6 +50,7 @@ RANDOMIZED = {
     "joint/.*/damping": (0.5, 2.0),
     "terrain/friction": (0.6, 1.2),
 }
+PEERS = ("gymnasium",)
 
 
 def _time_raw(batch: Batch, ctrl: np.ndarray, steps: int, nstep: int) -> float:
@@ -59,7 +75,24 @@ def _time_framework(sim: Sim, targets: np.ndarray, steps: int) -> float:
 
 @hydra_app("bench_sim")
 def main(cfg: DictConfig, out: Path) -> dict:
+    if cfg.peer is not None and cfg.peer not in PEERS:
+        raise UserError(f"peer={cfg.peer}: no such peer; give peer=null or one of {', '.join(PEERS)}"
+                        f"{did_you_mean(str(cfg.peer), PEERS)}")
     graph = load_robot(cfg.robot.name)
+    pset = parameter_set(cfg)
+    # before any Batch exists: AsyncVectorEnv forks its workers
+    peers = _peers(cfg, graph, pset) if cfg.peer else None
+    try:
+        results = _raw_vs_framework(cfg, graph, pset)
+        if peers is not None:
+            results |= _framework_vs_peers(cfg, graph, pset, *peers)
+    finally:
+        for vec in peers or ():
+            vec.close()
+    return results
+
+
+def _raw_vs_framework(cfg: DictConfig, graph: BodyGraph, pset: ParameterSet) -> dict:
     n, steps = cfg.num_envs, cfg.steps
     rng = np.random.default_rng(cfg.seed)
     sim = Sim(graph, num_envs=n, nthread=cfg.nthread, seed=cfg.seed)
@@ -69,7 +102,6 @@ def main(cfg: DictConfig, out: Path) -> dict:
             scale = rng.uniform(lo, hi, size=(n, len(p.names), 1))
             sim.write(address, p.nominal(sim.model)[None] * scale)
     sim.set_const(np.arange(n))
-    pset = parameter_set(cfg)
     if pset:
         sim.apply(pset)
     sim.reset()
@@ -103,6 +135,77 @@ def main(cfg: DictConfig, out: Path) -> dict:
     print(f"  framework Sim    {fw_sps:10.0f} env steps/s  ({fw_sps * nstep:10.0f} physics steps/s)")
     print(f"  ratio framework/raw = {ratio:.3f}")
     return results
+
+
+def _peer_model(graph: BodyGraph, pset: ParameterSet):
+    """The Sim's flat-floor model with pset written, as a plain MjModel."""
+    import mujoco
+
+    model = compile_world(graph, None)
+    for param, values in pset.resolved(model):
+        param.write_model(model, values)
+    mujoco.mj_setConst(model, mujoco.MjData(model))
+    return model
+
+
+def _peers(cfg: DictConfig, graph: BodyGraph, pset: ParameterSet) -> tuple:
+    try:
+        from transfer.gym_peer import vector_envs
+    except ModuleNotFoundError as err:
+        if err.name != "gymnasium":
+            raise
+        raise UserError(f"peer=gymnasium: {err}") from None
+    model = _peer_model(graph, pset)
+    log.info("starting gymnasium's vector envs of %d envs (AsyncVectorEnv: a worker process each)", cfg.peer_num_envs)
+    return vector_envs(model, cfg.peer_num_envs, graph.meta.control_decimation, model.key(NOMINAL_KEY).id)
+
+
+def _time_peer(vec, targets: np.ndarray, steps: int) -> float:
+    start = time.perf_counter()
+    for k in range(steps):
+        obs = vec.step(targets[k % len(targets)])[0]
+    elapsed = time.perf_counter() - start
+    assert np.isfinite(obs).all()
+    return elapsed
+
+
+def _framework_vs_peers(cfg: DictConfig, graph: BodyGraph, pset: ParameterSet, sync, asynchronous) -> dict:
+    n, steps = cfg.peer_num_envs, cfg.steps
+    sim = Sim(graph, num_envs=n, nthread=cfg.nthread, seed=cfg.seed)
+    if pset:
+        sim.apply(pset)
+    sim.reset()
+    rng = np.random.default_rng(cfg.seed)
+    targets = sim.ctrl.copy()[None] + 0.05 * rng.standard_normal((16, n, sim.model.nu))
+    _time_framework(sim, targets, 5), _time_peer(sync, targets, 5), _time_peer(asynchronous, targets, 5)  # warm up
+    times: dict[str, list[float]] = {"framework": [], "sync": [], "async": []}
+    for _ in range(cfg.repeats):
+        times["framework"].append(_time_framework(sim, targets, steps))
+        times["sync"].append(_time_peer(sync, targets, steps))
+        times["async"].append(_time_peer(asynchronous, targets, steps))
+    sps = {k: n * steps / float(np.median(t)) for k, t in times.items()}
+    print(f"vs gymnasium {_version()}, {n} envs, same model, substeps and controls:")
+    print(f"  framework Sim              {sps['framework']:10.0f} env steps/s  ({sim.batch.nthread} threads)")
+    print(f"  gymnasium SyncVectorEnv    {sps['sync']:10.0f} env steps/s  "
+          f"framework/sync = {sps['framework'] / sps['sync']:.2f}")
+    print(f"  gymnasium AsyncVectorEnv   {sps['async']:10.0f} env steps/s  "
+          f"framework/async = {sps['framework'] / sps['async']:.2f}  ({n} worker processes)")
+    return {
+        "peer": cfg.peer,
+        "peer_version": _version(),
+        "peer_num_envs": n,
+        "peer_framework_env_steps_s": sps["framework"],
+        "peer_sync_env_steps_s": sps["sync"],
+        "peer_async_env_steps_s": sps["async"],
+        "framework_over_sync": sps["framework"] / sps["sync"],
+        "framework_over_async": sps["framework"] / sps["async"],
+    }
+
+
+def _version() -> str:
+    import gymnasium
+
+    return gymnasium.__version__
 
 
 def _resolves(sim: Sim, address: str) -> bool:

@@ -53,6 +53,7 @@ RULES: dict[str, Rule] = {
     # counts and sizes
     "num_envs": Rule("int", 1, MAX_ENVS, what="parallel environments"),
     "episodes": Rule("int", 1, 1_000_000, what="episodes"),
+    "peer_num_envs": Rule("int", 1, 1024, what="environments of the peer comparison"),
     "eval_episodes": Rule("int", 1, 1_000_000, what="episodes of each nominal check"),
     "max_iterations": Rule("int", 1, 10**9, what="learning iterations"),
     "eval_every": Rule("int", 1, 10**9, what="iterations between nominal checks"),
@@ -99,6 +100,7 @@ RULES: dict[str, Rule] = {
     **dict.fromkeys(["floor", "dr_name", "run_dir", "train_dr", "checkpoints"], _NAME),
     **dict.fromkeys(["viewer", "shadows"], Rule("scalar")),  # auto, true or false
     "logs": Rule("paths"),
+    "peer": Rule("str", optional=True, what="null: none; gymnasium"),
     # lists
     **dict.fromkeys(["targets", "boards", "params", "walk_command", "train_overrides"], _LIST),
     # mappings: config groups and blocks of settings
