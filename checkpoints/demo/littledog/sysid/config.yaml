@@ -33,7 +33,7 @@ task:
     action_rate: -0.005
     feet_air_time: 0.5
     termination: -5.0
-sysid_result: /tmp/demo_retrain2/sysid/sysid/identified.yaml
+sysid_result: /tmp/demo_clean/sysid/sysid/identified.yaml
 dr:
   identified:
     _target_: sysid.dr_term.IdentifiedTerm
