@@ -133,3 +133,10 @@ def test_hydra_flags_after_the_overrides_still_work(tmp_path):
     cfg = yaml.safe_load(res.stdout)
     assert cfg["robot"]["name"] == "hopper" and cfg["duration_s"] == 0.5
     assert not (tmp_path / "outputs").exists()  # printed, not run
+
+
+def test_a_multirun_flag_before_the_overrides_still_sweeps(tmp_path):
+    res = s2r("run", "-m", "robot=hopper", "duration_s=0.2,0.3", "video=false", "hydra/launcher=basic",
+              f"hydra.sweep.dir={tmp_path / 'sweep'}", cwd=tmp_path)
+    assert res.returncode == 0, res.stderr[-2000:]
+    assert len(list((tmp_path / "sweep").glob("*/results.json"))) == 2

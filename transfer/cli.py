@@ -140,8 +140,9 @@ def _with_user_configs(args: list[str]) -> list[str]:
     generated = generate_missing(named(args, "robot"), targets, [CONFIG_DIR, *dirs])
     dirs += [generated] if generated is not None else []
     if dirs:
-        # first: after a flag such as `--cfg job` an override would be read as its value
-        args = [f"hydra.searchpath=[{','.join(f'file://{d}' for d in dirs)}]", *args]
+        # beside the user's overrides: argparse takes them only as one run (`-m a=1 --cfg job`)
+        at = next((i for i, a in enumerate(args) if "=" in a and not a.startswith("-")), len(args))
+        args = [*args[:at], f"hydra.searchpath=[{','.join(f'file://{d}' for d in dirs)}]", *args[at:]]
     return args
 
 
