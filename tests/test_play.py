@@ -97,7 +97,8 @@ def test_play_of_a_baseline_writes_an_mp4_and_a_gif_of_the_expected_frames(tmp_p
 
 def test_play_of_a_log_replays_its_qpos_on_its_board_frame_by_frame(steps_log):
     from transfer.logs import read_log
-    from transfer.render import frame_rows, log_world, play_log
+    from transfer.render import frame_rows, play_log
+    from transfer.replay import log_world
     from transfer.sim import Sim
 
     contents = read_log(steps_log)
@@ -118,7 +119,8 @@ import os, sys; os.environ['MUJOCO_GL'] = 'egl'
 import imageio.v2 as imageio
 from robots.graph import load_robot
 from transfer.logs import read_log
-from transfer.render import VideoWriter, base_body, log_world
+from transfer.render import VideoWriter, base_body
+from transfer.replay import log_world
 from transfer.replay import set_logged_state
 from transfer.sim import Sim
 log = read_log(sys.argv[1]); ep, info = log.episodes[0], log.info[0]

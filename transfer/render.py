@@ -17,7 +17,7 @@ gives the control rate). A controller is watched through `transfer.episodes.run_
 the state before each sampled step; a log through `transfer.replay.set_logged_state`, the
 one replay of a logged state: each frame is the logged qpos and qvel of its row, set into
 the model, nothing simulated. A logged world is its robot with the base and board it
-was recorded on (`log_world`); Params and actuator overrides do not change a pose and are
+was recorded on (`transfer.replay.log_world`); Params and actuator overrides do not change a pose and are
 not applied.
 
 Memory: the mp4 streams to ffmpeg frame by frame; a GIF holds its frames until it is
@@ -44,7 +44,6 @@ from robots.graph import BodyGraph
 from transfer.episodes import EpisodeLog, run_episode
 from transfer.replay import set_logged_state
 from transfer.rollouts import Episode
-from transfer.terrain import TerrainSpec
 
 log = logging.getLogger(__name__)
 
@@ -122,18 +121,6 @@ def play_log(sim, episode: Episode, fps: float, sink: FrameSink, duration_s: flo
         set_logged_state(sim, qpos[r : r + 1], qvel[r : r + 1], t[r : r + 1])
         sink(*sim.data(0))
     return rows
-
-
-def log_world(graph: BodyGraph, recording: dict) -> tuple[BodyGraph, TerrainSpec | None]:
-    """The robot (welded where it was recorded `base: fixed`) and the board a log's episode was recorded on."""
-    from transfer.excitation import fixed_base
-
-    variant = fixed_base(graph) if recording.get("base", "standing") == "fixed" else graph
-    terrain = recording.get("terrain")
-    if not terrain:
-        return variant, None
-    fields: dict[str, Any] = {k: tuple(v) if isinstance(v, list) else v for k, v in terrain.items()}
-    return variant, TerrainSpec(**fields)
 
 
 def offscreen_unavailable(width: int = 64, height: int = 48) -> str | None:

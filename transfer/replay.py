@@ -15,8 +15,14 @@ delayed robot is replayed the same way by both.
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING, Any
+
 import mujoco
 import numpy as np
+
+if TYPE_CHECKING:
+    from robots.graph import BodyGraph
+    from transfer.terrain import TerrainSpec
 
 FULLPHYSICS = mujoco.mjtState.mjSTATE_FULLPHYSICS.value
 
@@ -134,3 +140,16 @@ def set_logged_state(sim, qpos: np.ndarray, qvel: np.ndarray, time: np.ndarray |
         k = int(hist_len[e])
         init_history(model, scratch, hist_time[e, width - 1 - k:], hist_ctrl[e, width - 1 - k:], k)
         history[e] = scratch.history
+
+
+def log_world(graph: BodyGraph, recording: dict) -> tuple[BodyGraph, TerrainSpec | None]:
+    """The robot (welded where it was recorded `base: fixed`) and the board a log's episode was recorded on."""
+    from transfer.excitation import fixed_base
+    from transfer.terrain import TerrainSpec
+
+    variant = fixed_base(graph) if recording.get("base", "standing") == "fixed" else graph
+    terrain = recording.get("terrain")
+    if not terrain:
+        return variant, None
+    fields: dict[str, Any] = {k: tuple(v) if isinstance(v, list) else v for k, v in terrain.items()}
+    return variant, TerrainSpec(**fields)

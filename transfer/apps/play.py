@@ -49,6 +49,7 @@ from transfer import render
 from transfer.apps.common import hydra_app
 from transfer.config_nodes import instantiate, parameter_set, terrain_spec
 from transfer.episodes import EpisodeLog, measured_mean, summarize
+from transfer.replay import log_world
 from transfer.sim import Sim
 from transfer.targets import Target, perturb_initial_state
 
@@ -197,7 +198,7 @@ def _log_scene(cfg: DictConfig) -> Scene:
     graph = load_robot(episode.meta.robot)
     if str(cfg.robot.name) != graph.name:
         log.info("playing the log's robot %s (robot=%s is not used with log=)", graph.name, cfg.robot.name)
-    variant, terrain = render.log_world(graph, info.recording)
+    variant, terrain = log_world(graph, info.recording)
     sim = Sim(variant, 1, terrain=terrain, nthread=cfg.nthread)
     pset = parameter_set(cfg)
     if pset:

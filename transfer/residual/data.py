@@ -34,7 +34,7 @@ from robots.errors import UserError
 from robots.graph import BodyGraph
 from transfer.logs import read_log
 from transfer.parameter_set import ParameterSet
-from transfer.replay import rows_before
+from transfer.replay import log_world, rows_before
 from transfer.rollouts import Episode
 from transfer.sim import Sim, StepHook
 from transfer.terrain import TerrainSpec
@@ -149,8 +149,6 @@ class ReplaySetup:
 def load_logs(paths: Sequence[str | Path], graph: BodyGraph, nthread: int | None = 1
               ) -> tuple[list[Episode], ReplaySetup]:
     """Every episode of the logs (of graph's robot) and the one setup they share."""
-    from transfer.excitation import fixed_base
-
     paths = [paths] if isinstance(paths, (str, Path)) else list(paths)
     if not paths:
         raise UserError("logs=[]: give the target logs to read, e.g. logs=[target.mcap] (s2r rollout records them)")
@@ -165,11 +163,7 @@ def load_logs(paths: Sequence[str | Path], graph: BodyGraph, nthread: int | None
         raise UserError(f"logs {list(map(str, paths))}: no episodes")
     if len(setups) > 1:
         raise UserError(f"the logs mix setups (base, terrain) {sorted(setups)}; fit and evaluate one at a time")
-    base, _ = setups.pop()
-    terrain = episodes[0][1].get("terrain")
-    variant = fixed_base(graph) if base == "fixed" else graph
-    fields: dict[str, Any] = {k: tuple(v) if isinstance(v, list) else v for k, v in (terrain or {}).items()}
-    spec = TerrainSpec(**fields) if terrain else None
+    variant, spec = log_world(graph, episodes[0][1])
     return [e for e, _ in episodes], ReplaySetup(variant, spec, {}, nthread)
 
 
