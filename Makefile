@@ -15,7 +15,7 @@ UV_COMPILE = $(BIN)/uv pip compile pyproject.toml lock.in --extra dev --extra ro
 	--python-version 3.11 --python-platform x86_64-manylinux_2_28 --exclude-newer $(LOCK_DATE) \
 	--find-links $(TORCH_WHEELS) --custom-compile-command "make lock" --no-progress --quiet
 
-.PHONY: demo test test-all check lock lock-check install clean
+.PHONY: demo test test-slow test-all check lock lock-check install clean
 
 $(STAMP): $(LOCK) pyproject.toml
 	test -x $(BIN)/python || $(PY) -m venv $(VENV)
@@ -30,8 +30,17 @@ install: $(STAMP)
 demo: $(STAMP)
 	$(BIN)/s2r demo
 
+# the tests run in parallel, one worker per core (pytest-xdist; a module's tests share a worker
+# and its fixtures); `make test` leaves out the end-to-end runs marked slow, CI runs both
+PYTEST = $(BIN)/python -m pytest -q -n $(or $(TEST_WORKERS),auto) --dist loadscope
 test: $(STAMP)
-	$(BIN)/python -m pytest -q tests
+	$(PYTEST) -m "not slow" tests
+
+test-slow: $(STAMP)
+	$(PYTEST) -m slow tests
+
+test-all: $(STAMP)
+	$(PYTEST) tests
 
 # lint, types, and the contracts: imports run down the layers, every imported package is declared
 check: $(STAMP)

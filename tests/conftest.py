@@ -136,6 +136,24 @@ def broken_robot(tmp_path) -> Path:
     return write_robot(tmp_path / "broken", xml, "name: broken\nmodel: bad.xml\n", "bad.xml")
 
 
+@pytest.fixture(autouse=True, scope="session")
+def _absl_writes_to_the_real_stderr():
+    """absl's handler keeps the stderr it was made with; when a Hydra app in-process clears
+    the root handlers while a test's capsys holds sys.stderr, absl closes that stream,
+    which is then pytest's capture file, failing every later test of the worker."""
+    import sys
+
+    try:
+        from absl import logging as absl_logging
+    except ImportError:
+        yield
+        return
+    handler = absl_logging.get_absl_handler().python_handler
+    stream, handler.stream = handler.stream, sys.__stderr__
+    yield
+    handler.stream = stream
+
+
 @pytest.fixture(autouse=True)
 def _restore_logging():
     """Hydra apps run in-process attach handlers to closed streams: take them off after."""

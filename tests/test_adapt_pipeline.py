@@ -30,6 +30,7 @@ def run(tmp_path_factory):
     return out
 
 
+@pytest.mark.slow
 def test_train_adapt_runs_both_phases_and_saves_a_deployable_student(run):
     results = json.loads((run / "results.json").read_text())
     assert results["adapt"] == "rma" and results["student"]["iterations"] == 2

@@ -64,6 +64,7 @@ def run_dir(tmp_path_factory) -> Path:
 
 
 # --- 1. safe loading ---------------------------------------------------------------------
+@pytest.mark.slow
 @pytest.mark.parametrize("loader", ["eval", "export"])
 def test_a_checkpoint_whose_pickle_runs_code_is_refused(run_dir, tmp_path, loader):
     run = tmp_path / "run"
@@ -102,6 +103,7 @@ def test_a_cut_or_garbage_best_pt_falls_back_to_the_newest_complete_checkpoint(r
         assert isinstance(actor, torch.nn.Module)
 
 
+@pytest.mark.slow
 def test_a_resumed_run_continues_its_best_score_counters_and_history(run_dir, tmp_path):
     run = tmp_path / "run"
     shutil.copytree(run_dir, run)
@@ -218,6 +220,7 @@ def test_default_run_dirs_of_two_processes_differ():
 
 
 # --- 5. a killed sweep takes its workers with it ----------------------------------------------
+@pytest.mark.slow
 def test_kill_9_of_a_local_sweep_ends_its_workers(tmp_path):
     """Workers in a job end within a second of the kill; none finishes a job after it."""
     sweep = subprocess.Popen(
@@ -332,6 +335,7 @@ def test_training_stops_with_one_line_when_its_episodes_diverge(tmp_path):
 
 
 # --- 8. sysid says when its model cannot fit the logs ------------------------------------------
+@pytest.mark.slow
 def test_sysid_of_one_param_under_misspecification_is_a_misfit_not_identified(tmp_path):
     from test_sysid_app import write_log
     from test_sysid_support import ARM_TRUTH, record_arm, sensor_noise, write_arm

@@ -135,6 +135,7 @@ def test_hydra_flags_after_the_overrides_still_work(tmp_path):
     assert not (tmp_path / "outputs").exists()  # printed, not run
 
 
+@pytest.mark.slow
 def test_a_multirun_flag_before_the_overrides_still_sweeps(tmp_path):
     res = s2r("run", "-m", "robot=hopper", "duration_s=0.2,0.3", "video=false", "hydra/launcher=basic",
               f"hydra.sweep.dir={tmp_path / 'sweep'}", cwd=tmp_path)

@@ -316,6 +316,7 @@ def test_delay_beyond_the_history_buffer_is_an_error(dog_model):
 # ---------------------------------------------------------------- s2r dr show
 
 
+@pytest.mark.slow
 def test_dr_show_lists_every_term(tmp_path):
     env = {**os.environ, "S2R_ROBOTS": str(tmp_path / "user_robots")}
     r = subprocess.run(

@@ -29,6 +29,7 @@ def results(job: Path) -> dict:
     return json.loads((job / "results.json").read_text())
 
 
+@pytest.mark.slow
 def test_ray_sweep_runs_each_job_in_a_worker_and_skips_finished_ones(tmp_path):
     sweep = tmp_path / "sweep"
     finished = sweep / "2_duration_s-0.4_robot-hopper_video-False"  # as an earlier run of this sweep left it
@@ -53,6 +54,7 @@ TINY_HOPPER_DR = ["seeds=1", "source.narrow_traj=4", "source.wide_terrains=2", "
                   "target.contact_horizon=100", "target.contact_stride=100"]
 
 
+@pytest.mark.slow
 def test_optuna_search_over_the_source_width_writes_the_best_trial_and_resumes(tmp_path):
     sweep = tmp_path / "study"
 
@@ -82,6 +84,7 @@ def test_optuna_search_over_the_source_width_writes_the_best_trial_and_resumes(t
     assert best["best_value"] == pytest.approx(scored[best_lo])
 
 
+@pytest.mark.slow
 def test_a_misspelt_objective_key_stops_the_study_with_one_line(tmp_path):
     r = s2r("run", "-m", "hydra/sweeper=search", "hydra.callbacks.objective.key=speed_cm_sec", "robot=hopper",
             "video=false", "hydra.sweeper.n_trials=1", "duration_s=interval(0.1,0.2)",
@@ -141,6 +144,7 @@ echo 'JobID|State|NodeList'
 """
 
 
+@pytest.mark.slow
 def test_slurm_sweep_submits_one_array_with_the_configured_resources(tmp_path):
     bin_dir, slurm = tmp_path / "bin", tmp_path / "slurm"
     bin_dir.mkdir()

@@ -291,6 +291,7 @@ def s2r(*args: str, cwd: Path) -> subprocess.CompletedProcess:
                           capture_output=True, text=True, timeout=120)
 
 
+@pytest.mark.slow
 def test_rollout_then_log_info_on_good_cut_and_foreign_files(tmp_path):
     r = s2r("rollout", "robot=littledog", "controller=excite", "target=littledog_actuators", "member=delay_20ms",
             "episodes=2", "duration_s=3", "out=roll.mcap", f"hydra.run.dir={tmp_path / 'run'}", cwd=tmp_path)
@@ -316,6 +317,7 @@ def test_rollout_then_log_info_on_good_cut_and_foreign_files(tmp_path):
         "s2r: error: excitation band_hz [1.0, 80.0]: need 0 < low < high < 50 Hz (half the control rate of littledog)"]
 
 
+@pytest.mark.slow
 def test_rollout_on_the_flat_floor_keeps_the_members_robot_but_not_its_board(tmp_path):
     from transfer.logs import read_log
 

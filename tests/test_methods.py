@@ -28,6 +28,7 @@ class ToyController:
 '''
 
 
+@pytest.mark.slow
 def test_a_toy_method_in_a_module_of_its_own_is_a_row_of_the_eval_table(tmp_path):
     (tmp_path / "toy_method.py").write_text(TOY)
     env = {**os.environ, "PYTHONPATH": f"{tmp_path}{os.pathsep}{os.environ.get('PYTHONPATH', '')}"}

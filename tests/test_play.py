@@ -151,6 +151,7 @@ def test_play_of_a_log_writes_a_gif_whose_first_frame_is_the_logged_pose(tmp_pat
     assert np.abs(frames[0] - first).mean() < 1.0 < np.abs(frames[0] - lifted).mean()
 
 
+@pytest.mark.slow
 def test_controller_policy_runs_a_trained_run_in_s2r_run_and_play(tmp_path, tiny_run, offscreen):
     r = s2r("run", "robot=littledog", "controller=policy", f"run={tiny_run}", "duration_s=0.5", "video=false",
             "nthread=1", f"hydra.run.dir={tmp_path / 'run'}", cwd=tmp_path)

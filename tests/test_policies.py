@@ -85,6 +85,7 @@ def _train(tmp_path: Path, *extra: str, wait: bool = True):
     return subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
 
 
+@pytest.mark.slow
 def test_killed_training_resumes_from_its_last_checkpoint(tmp_path):
     proc = _train(tmp_path, "max_iterations=1000", "eval_every=1000", "policy.save_interval=1", wait=False)
     deadline = time.time() + 120
@@ -103,6 +104,7 @@ def test_killed_training_resumes_from_its_last_checkpoint(tmp_path):
     assert (tmp_path / f"model_{done[-1] + 2}.pt").is_file()
 
 
+@pytest.mark.slow
 def test_training_writes_results_and_the_onnx_export_matches_torch(tmp_path):
     ort = pytest.importorskip("onnxruntime")
     res = _train(tmp_path, "max_iterations=2", "eval_every=2")
@@ -152,6 +154,7 @@ def test_final_observations_are_those_before_the_reset():
     assert not np.allclose(before, e.sim.qpos)
 
 
+@pytest.mark.slow
 def test_sac_trains_through_rsl_rls_off_policy_runner(tmp_path):
     res = _train(tmp_path, "policy=sac", "max_iterations=3", "eval_every=3",
                  "policy.algorithm.num_warmup_transitions=32", "policy.algorithm.batch_size=64",
@@ -179,6 +182,7 @@ class _RunsCode:
         return (os.system, (f"touch {self.marker}",))
 
 
+@pytest.mark.slow
 def test_resume_refuses_a_checkpoint_whose_pickle_runs_code(tmp_path):
     marker = tmp_path / "pwned"
     torch.save({"actor_state_dict": _RunsCode(marker), "iter": 5}, tmp_path / "model_5.pt")

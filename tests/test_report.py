@@ -127,6 +127,7 @@ def test_format_table_shows_all_members_and_methods():
     assert len({len(line) for line in block[1:]}) == 1  # fixed-width columns
 
 
+@pytest.mark.slow
 def test_write_report_writes_every_file(tmp_path):
     rows = _rows()
     out = write_report(rows, tmp_path / "rep", "Trot vs DR", np.random.default_rng(0), train_range=(0.6, 1.0))

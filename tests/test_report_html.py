@@ -181,6 +181,7 @@ def test_sysid_report_html(tmp_path):
     assert check_pair(tmp_path).links == ["sysid_report/report.html"]
 
 
+@pytest.mark.slow
 def test_sysid_app_writes_report_html(tmp_path):
     arm = load_robot(write_arm(tmp_path / "robots"))
     write_log(tmp_path / "arm.mcap", [record_arm(arm, ARM_TRUTH, 1.0, sensor_noise())])
@@ -193,6 +194,7 @@ def test_sysid_app_writes_report_html(tmp_path):
     assert page.rows[1][:2] == ["actuator/.*/kp", shown] and page.rows[1][-1].startswith("yes" if shown[0] != "n" else "no")
 
 
+@pytest.mark.slow
 def test_residual_eval_report_html(tmp_path):
     from transfer.residual.demo import record_logs
 
@@ -246,6 +248,7 @@ print(before, matplotlib.get_backend(), "matplotlib.pyplot" in sys.modules)
 """
 
 
+@pytest.mark.slow
 def test_plot_modules_switch_no_backend():
     # svg stands in for a notebook's inline backend: not Agg, so any matplotlib.use("Agg") shows
     backend = "svg"

@@ -105,6 +105,7 @@ def test_zero_residual_leaves_the_training_env_bit_identical(littledog, tmp_path
     assert np.array_equal(envs[0].sim.qpos, envs[1].sim.qpos)
 
 
+@pytest.mark.slow
 def test_labels_recover_a_known_residual_torque(data):
     truth = known_residual(data["layout"], data["train"].qvel)
     err = np.abs(data["tau"] - truth)

@@ -13,6 +13,8 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
+
 from robots.graph import load_robot
 from transfer.residual.demo import record_logs
 from transfer.targets import Target
@@ -32,6 +34,7 @@ def s2r(*args: str, cwd: Path) -> subprocess.CompletedProcess:
                           text=True, timeout=120)
 
 
+@pytest.mark.slow
 def test_fit_then_eval_writes_model_diagnostics_results_and_plots(tmp_path):
     graph, target = load_robot("littledog"), load_target(TARGET_CONFIG)
     train = record_logs(tmp_path / "train.mcap", graph, target, "dcmotor_friction", 3, 1.5, seed=0)

@@ -125,6 +125,7 @@ def s2r(*args: str, cwd: Path) -> subprocess.CompletedProcess:
                           text=True, timeout=300)
 
 
+@pytest.mark.slow
 def test_eval_of_a_new_robot_uses_its_generated_target(tmp_path):
     name = _user_robot(tmp_path)
     res = s2r("eval", f"robot={name}", "episodes=1", "target.duration_s=0.5", "nthread=1", "hydra.run.dir=out",
@@ -141,6 +142,7 @@ def test_eval_of_a_new_robot_uses_its_generated_target(tmp_path):
     assert again.returncode == 1 and "force=true" in again.stderr
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("args", [
     ["run", "controller=trot", "duration_s=0.1", "video=false"],
     ["train", "num_envs=4", "max_iterations=1"],

@@ -3,6 +3,7 @@
 import subprocess
 import sys
 
+import pytest
 import torch
 from tensordict import TensorDict
 
@@ -14,6 +15,7 @@ TINY = ["num_envs=16", "policy.num_steps_per_env=8", "eval_episodes=2", "eval_du
         "max_iterations=2", "eval_every=2"]
 
 
+@pytest.mark.slow
 def test_a_shipped_run_deploys_the_same_actor_and_records_its_maker(tmp_path):
     run = tmp_path / "run"
     res = subprocess.run([sys.executable, "-m", "transfer.cli", "train", *TINY, f"run_dir={run}"],

@@ -38,6 +38,7 @@ def check_recovered(estimate, must_identify, tol=0.05):
     assert not flagged, [(a, estimate.params[a].note) for a in flagged]
 
 
+@pytest.mark.slow
 def test_trajectory_matching_recovers_arm_params_from_the_nominal_guess(arm):
     """damping, armature, kp, a link mass and a 12 ms delay, from 6 s with noise."""
     ep = record_arm(arm, ARM_TRUTH, 6.0, NOISE)
@@ -49,6 +50,7 @@ def test_trajectory_matching_recovers_arm_params_from_the_nominal_guess(arm):
     assert est.report["rms_start"] > 5 * est.report["rms_end"]
 
 
+@pytest.mark.slow
 def test_littledog_standing_trunk_mass_kp_and_delay():
     """The floating base on its feet: contacts, the free joint, trunk mass."""
     truth = {"body/trunk/mass": 2.4, "actuator/.*/kp": 10.8, "actuator/.*/delay": 0.01}

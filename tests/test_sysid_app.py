@@ -47,6 +47,7 @@ def work(tmp_path_factory) -> Path:
     return root
 
 
+@pytest.mark.slow
 def test_sysid_writes_results_identified_yaml_and_a_dr(work):
     params = "[joint/.*/damping,joint/.*/armature,actuator/.*/kp,body/fore/mass,actuator/.*/delay]"
     run = s2r("sysid", "robot=arm2", "logs=[arm.mcap]", f"params={params}", "method=all", "max_windows=6",

@@ -32,6 +32,7 @@ def _train(out: Path, *extra: str) -> None:
     assert res.returncode == 0, res.stderr[-3000:]
 
 
+@pytest.mark.slow
 def test_training_chunks_write_nominal_checks_and_curriculum_beside_rsl_rls_scalars(tmp_path):
     _train(tmp_path, "dr=wide", "max_iterations=2", "eval_every=1")  # wide has a terrain curriculum
     history = json.loads((tmp_path / "results.json").read_text())["history"]
@@ -50,6 +51,7 @@ def test_training_chunks_write_nominal_checks_and_curriculum_beside_rsl_rls_scal
     assert [s for s, _ in _series(ea, "s2r/nominal_success/time")] == [int(r["wall_time_s"]) for r in history]
 
 
+@pytest.mark.slow
 def test_rma_training_writes_the_teachers_and_the_students_checks(tmp_path):
     _train(tmp_path, *RMA)
     results = json.loads((tmp_path / "results.json").read_text())

@@ -2,14 +2,18 @@
 
     s2r bench sim robot=littledog num_envs=512
 
-Both run on the same compiled model with the same substeps per control step. Raw: a
-`mujoco.batch.Batch` stepped with constant controls. Framework: `transfer.sim.Sim` with
-a different ParameterSet in every environment (masses, gains, damping, friction; `set=`
-applied over them, so it wins), new
-set-points written each step and observations read back (joint positions and
-velocities, base height and orientation, as a policy would see them). Trials alternate
-raw and framework so both see the same machine load; the median of `repeats` is kept.
-Prints env steps/s and physics steps/s of both and their ratio (framework / raw).
+Both simulate the same physics: the same compiled model with a different set of Params
+in every environment (masses, gains, damping, friction; `set=` applied over them, so it
+wins), the same substeps per control step and the same new set-points every step. Raw: a
+`mujoco.batch.Batch` with those Params written into it, the controls written through
+`bind("ctrl")`. Framework: `transfer.sim.Sim` stepping the same set-points (its hooks,
+divergence check) with observations read back (joint positions and velocities, base
+height and orientation, as a policy would see them). The ratio framework / raw is what
+the framework adds to the physics. For context, a third line times raw stepping of the
+nominal model at constant controls (`raw_nominal_*`): what the randomized Params and
+moving set-points cost the physics itself (more contact and solver work), not the
+framework. Trials alternate raw, framework and nominal so all see the same machine load;
+the median of `repeats` is kept.
 
     s2r bench sim peer=gymnasium           # needs the bench extra: pip install 'sim2real-transfer[bench]'
 
@@ -53,10 +57,12 @@ RANDOMIZED = {
 PEERS = ("gymnasium",)
 
 
-def _time_raw(batch: Batch, ctrl: np.ndarray, steps: int, nstep: int) -> float:
-    batch.bind("ctrl")[:] = ctrl
+def _time_raw(batch: Batch, targets: np.ndarray, steps: int, nstep: int) -> float:
+    """Seconds for steps env steps of batch, writing targets[k % len] as its controls."""
+    ctrl = batch.bind("ctrl")
     start = time.perf_counter()
-    for _ in range(steps):
+    for k in range(steps):
+        ctrl[:] = targets[k % len(targets)]
         batch.step(nstep=nstep)
     return time.perf_counter() - start
 
@@ -92,31 +98,45 @@ def main(cfg: DictConfig, out: Path) -> dict:
     return results
 
 
-def _raw_vs_framework(cfg: DictConfig, graph: BodyGraph, pset: ParameterSet) -> dict:
-    n, steps = cfg.num_envs, cfg.steps
+def paired(cfg: DictConfig, graph: BodyGraph, pset: ParameterSet) -> tuple[Sim, Batch, Batch, np.ndarray]:
+    """(framework Sim, raw Batch with the same Params, nominal Batch, set-points (16, n, nu))."""
+    n = cfg.num_envs
     rng = np.random.default_rng(cfg.seed)
     sim = Sim(graph, num_envs=n, nthread=cfg.nthread, seed=cfg.seed)
+    raw = Batch(sim.model, n, sim.batch.nthread)
     for address, (lo, hi) in RANDOMIZED.items():
         if any(address.startswith(k) for k in ("terrain",)) or _resolves(sim, address):
             p = sim.param(address)
-            scale = rng.uniform(lo, hi, size=(n, len(p.names), 1))
-            sim.write(address, p.nominal(sim.model)[None] * scale)
+            values = p.nominal(sim.model)[None] * rng.uniform(lo, hi, size=(n, len(p.names), 1))
+            sim.write(address, values)
+            p.write(raw, values)
+    for param, values in (pset.resolved(sim.model) if pset else ()):
+        param.write(raw, values[None])
     sim.set_const(np.arange(n))
     if pset:
         sim.apply(pset)
     sim.reset()
+    raw.set_const(np.arange(n))
+    raw.reset(keyframe=np.full(n, sim.key))
     nominal = sim.batch.bind("ctrl").copy()
     targets = nominal[None] + 0.05 * rng.standard_normal((16, n, sim.model.nu))
-    raw = Batch(sim.model, n, sim.batch.nthread)
-    raw.reset(keyframe=np.full(n, sim.key))
+    plain = Batch(sim.model, n, sim.batch.nthread)
+    plain.reset(keyframe=np.full(n, sim.key))
+    return sim, raw, plain, targets
+
+
+def _raw_vs_framework(cfg: DictConfig, graph: BodyGraph, pset: ParameterSet) -> dict:
+    n, steps = cfg.num_envs, cfg.steps
+    sim, raw, plain, targets = paired(cfg, graph, pset)
+    nominal = plain.bind("ctrl").copy()
     nstep = sim.decimation
-    _time_raw(raw, nominal, 5, nstep), _time_framework(sim, targets, 5)  # warm up
-    t_raw, t_fw = [], []
+    _time_raw(raw, targets, 5, nstep), _time_framework(sim, targets, 5), _time_raw(plain, nominal[None], 5, nstep)
+    t_raw, t_fw, t_plain = [], [], []
     for _ in range(cfg.repeats):
-        t_raw.append(_time_raw(raw, nominal, steps, nstep))
+        t_raw.append(_time_raw(raw, targets, steps, nstep))
         t_fw.append(_time_framework(sim, targets, steps))
-    raw_sps = n * steps / float(np.median(t_raw))
-    fw_sps = n * steps / float(np.median(t_fw))
+        t_plain.append(_time_raw(plain, nominal[None], steps, nstep))
+    raw_sps, fw_sps, plain_sps = (n * steps / float(np.median(t)) for t in (t_raw, t_fw, t_plain))
     ratio = fw_sps / raw_sps
     results = {
         "robot": graph.name,
@@ -128,12 +148,16 @@ def _raw_vs_framework(cfg: DictConfig, graph: BodyGraph, pset: ParameterSet) -> 
         "framework_env_steps_per_s": fw_sps,
         "framework_physics_steps_per_s": fw_sps * nstep,
         "ratio": ratio,
+        "raw_nominal_env_steps_per_s": plain_sps,
+        "framework_over_raw_nominal": fw_sps / plain_sps,
         "set": read_set(sim, pset),
     }
     print(f"{graph.name}, {n} envs, {sim.batch.nthread} threads, {nstep} substeps per env step:")
     print(f"  raw Batch.step   {raw_sps:10.0f} env steps/s  ({raw_sps * nstep:10.0f} physics steps/s)")
     print(f"  framework Sim    {fw_sps:10.0f} env steps/s  ({fw_sps * nstep:10.0f} physics steps/s)")
     print(f"  ratio framework/raw = {ratio:.3f}")
+    print(f"  (raw Batch.step of the nominal model at constant controls: {plain_sps:.0f} env steps/s; "
+          f"framework/that = {fw_sps / plain_sps:.3f}, the randomized physics' own cost)")
     return results
 
 

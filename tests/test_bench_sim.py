@@ -1,0 +1,44 @@
+"""`s2r bench sim`: its raw and framework arms simulate the same physics, so the ratio is the framework's cost."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+from omegaconf import OmegaConf
+
+from robots.graph import load_robot
+from transfer.apps.bench_sim import paired
+from transfer.cli import main
+from transfer.parameter_set import ParameterSet
+
+
+@pytest.fixture(autouse=True)
+def _env(monkeypatch, tmp_path):
+    monkeypatch.setenv("S2R_ROBOTS", str(tmp_path / "user_robots"))
+
+
+def test_raw_and_framework_step_the_same_randomized_physics():
+    cfg = OmegaConf.create({"num_envs": 3, "nthread": 1, "seed": 0})
+    pset = ParameterSet.from_dict({"joint/.*/frictionloss": 0.05}, name="set")
+    sim, raw, plain, targets = paired(cfg, load_robot("littledog"), pset)
+    mass = sim.param("body/.*/mass")
+    assert np.ptp(mass.read(raw)[:, 0, 0]) > 0, "the environments differ"
+    np.testing.assert_array_equal(mass.read(raw), mass.read(sim.batch))
+    qpos = raw.bind("qpos")
+    for k in range(30):
+        sim.step(targets[k % len(targets)])
+        raw.bind("ctrl")[:] = targets[k % len(targets)]
+        raw.step(nstep=sim.decimation)
+    assert np.abs(sim.qpos - plain.bind("qpos")).max() > 1e-3, "the set-points moved the robot"
+    np.testing.assert_array_equal(qpos, sim.qpos)
+
+
+def test_a_tiny_run_writes_both_ratios(tmp_path, capsys):
+    main(["bench", "sim", "num_envs=2", "steps=2", "repeats=1", "nthread=1", f"hydra.run.dir={tmp_path}"])
+    res = json.loads((tmp_path / "results.json").read_text())
+    assert res["ratio"] == pytest.approx(res["framework_env_steps_per_s"] / res["raw_env_steps_per_s"])
+    assert res["framework_over_raw_nominal"] == pytest.approx(
+        res["framework_env_steps_per_s"] / res["raw_nominal_env_steps_per_s"])
+    assert "ratio framework/raw" in capsys.readouterr().out
