@@ -48,6 +48,7 @@ from policies.training import (
     quiet,
     train,
     train_cfg,
+    update_threads,
 )
 from robots.errors import UserError
 from robots.graph import load_robot
@@ -91,6 +92,7 @@ def train_adaptive(cfg: DictConfig, out: Path) -> dict:
     teacher_dir = out / "teacher"
     teacher_dir.mkdir(parents=True, exist_ok=True)
     runner = make_runner(env, tcfg, teacher_dir, graph.name, cfg.dr_name, task_cfg)
+    update_threads(runner, cfg.get("torch_update_threads"))
     runner.alg.actor.nominal_context.copy_(torch.as_tensor(nominal_u, dtype=torch.float32))
     _annotate(teacher_dir, {"privileged": priv.to_json(), "privileged_labels": priv.labels, "role": "teacher",
                             "method": "oracle"})
@@ -121,6 +123,7 @@ def train_adaptive(cfg: DictConfig, out: Path) -> dict:
     with quiet(out):
         srunner = DistillationRunner(env, scfg, log_dir=str(out), device="cpu")
         load_checkpoint(srunner, teacher_ckpt)
+    update_threads(srunner, cfg.get("torch_update_threads"))
     obs = env.get_observations()
     (out / "policy.json").write_text(json.dumps({
         "robot": graph.name, "dr": cfg.dr_name, "method": "adaptive", "actor": student_cfg, "obs_groups": {"actor": ["policy", "history"]},

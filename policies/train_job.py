@@ -23,6 +23,7 @@ from policies.training import (
     off_policy,
     train,
     train_cfg,
+    update_threads,
 )
 from robots.graph import load_robot
 from transfer.config_nodes import parameter_set, terrain_spec, to_dict
@@ -84,6 +85,7 @@ def train_run(cfg: DictConfig, out: Path) -> dict:
     env = build_env(cfg, graph, seed)
     task_cfg = to_dict(cfg.task)
     runner = make_runner(env, train_cfg(cfg), out, graph.name, cfg.dr_name, task_cfg)
+    update_threads(runner, cfg.get("torch_update_threads"))
     if cfg.resume:
         ckpt = latest_checkpoint(out)
         load_checkpoint(runner, ckpt)

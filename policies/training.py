@@ -106,6 +106,31 @@ def quiet(out: Path):
         yield
 
 
+def update_threads(runner, threads: int | None) -> None:
+    """Run the learner's update (`runner.alg.update`) on `threads` torch threads, collection on the others.
+
+    The physics is idle while the learner updates, so the update may use every core;
+    collection keeps `torch_threads` (1), since torch threads left spinning after a
+    parallel inference slow the physics threads that run next (20 % in `s2r bench train`
+    with 2 torch threads). None leaves the update on the collection's threads.
+    """
+    if threads is None:
+        return
+    import torch
+
+    update = runner.alg.update
+
+    def threaded_update(*args, **kwargs):
+        before = torch.get_num_threads()
+        torch.set_num_threads(threads)
+        try:
+            return update(*args, **kwargs)
+        finally:
+            torch.set_num_threads(before)
+
+    runner.alg.update = threaded_update
+
+
 def make_runner(env, tcfg: dict, out: Path, robot: str, dr: str, task_cfg: dict):
     import rsl_rl.runners
 

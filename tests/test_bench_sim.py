@@ -12,6 +12,7 @@ from robots.graph import load_robot
 from transfer.apps.bench_sim import paired
 from transfer.cli import main
 from transfer.parameter_set import ParameterSet
+from transfer.sim import Sim
 
 
 @pytest.fixture(autouse=True)
@@ -42,3 +43,28 @@ def test_a_tiny_run_writes_both_ratios(tmp_path, capsys):
     assert res["framework_over_raw_nominal"] == pytest.approx(
         res["framework_env_steps_per_s"] / res["raw_nominal_env_steps_per_s"])
     assert "ratio framework/raw" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize("boards", [None, ["rocks", "steps"]])
+def test_the_raw_twin_simulates_each_environments_model_from_the_sims_state(boards):
+    from transfer.terrain import TerrainSpec
+
+    graph = load_robot("littledog")
+    terrain = None if boards is None else [TerrainSpec(kind=k, height_cm=6.0, seed=i) for i, k in enumerate(boards)]
+    n = 2
+    sim = Sim(graph, num_envs=n, nthread=1, terrain=terrain)
+    sim.write("body/.*/mass", sim.nominal("body/.*/mass")[None] * np.array([0.8, 1.3])[:, None, None])
+    sim.set_const(np.arange(n))
+    rng = np.random.default_rng(0)
+    nominal = sim.ctrl.copy()
+    for _ in range(10):
+        sim.step(nominal + 0.1 * rng.standard_normal(nominal.shape))
+    twin = sim.raw_twin()
+    np.testing.assert_array_equal(sim.param("body/.*/mass").read(twin), sim.param("body/.*/mass").read(sim.batch))
+    for _ in range(20):
+        ctrl = nominal + 0.1 * rng.standard_normal(nominal.shape)
+        sim.step(ctrl)
+        twin.bind("ctrl")[:] = ctrl
+        twin.step(nstep=sim.decimation)
+    assert np.abs(sim.qpos[0] - sim.qpos[1]).max() > 1e-3, "the environments differ"
+    np.testing.assert_allclose(twin.bind("qpos"), sim.qpos, atol=1e-6)

@@ -206,6 +206,30 @@ class Sim:
             ids = np.flatnonzero(self.diverged)
             log.warning("simulation diverged in %d env(s) (first: %d); MuJoCo reset them", len(ids), ids[0])
 
+    def raw_twin(self) -> Batch:
+        """A bare `mujoco.batch.Batch` simulating every environment's model as this Sim does
+        (its per-environment Params and boards), in this Sim's current state: the same
+        physics without the framework, for benchmarks."""
+        from mujoco.batch import MODEL_FIELDS
+
+        twin = Batch(self.model, self.num_envs, self.batch.nthread)
+        if self._models is not None:
+            twin.set_models(self._models)
+        else:
+            for name in MODEL_FIELDS:
+                values = self.batch.expanded(name)
+                if values is not None:
+                    twin.expand(name)[:] = values
+        twin.reset(keyframe=np.full(self.num_envs, self.key))
+        self.copy_state_to(twin)
+        return twin
+
+    def copy_state_to(self, batch: Batch) -> None:
+        """Write this Sim's qpos, qvel, act and controls into batch (of as many simulations)."""
+        for name in ("qpos", "qvel", "act", "ctrl", "time"):
+            batch.bind(name)[:] = self.batch.bind(name)
+        batch.forward(np.arange(self.num_envs))
+
     def data(self, env: int) -> tuple[mujoco.MjModel, mujoco.MjData]:
         """Environment env as a plain (MjModel, MjData), forwarded, for rendering or checks."""
         model = self.batch.get_model(env)

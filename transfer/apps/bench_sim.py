@@ -5,8 +5,8 @@
 Both simulate the same physics: the same compiled model with a different set of Params
 in every environment (masses, gains, damping, friction; `set=` applied over them, so it
 wins), the same substeps per control step and the same new set-points every step. Raw: a
-`mujoco.batch.Batch` with those Params written into it, the controls written through
-`bind("ctrl")`. Framework: `transfer.sim.Sim` stepping the same set-points (its hooks,
+`mujoco.batch.Batch` with the Sim's per-environment model fields (`Sim.raw_twin`), the
+controls written through `bind("ctrl")`. Framework: `transfer.sim.Sim` stepping the same set-points (its hooks,
 divergence check) with observations read back (joint positions and velocities, base
 height and orientation, as a policy would see them). The ratio framework / raw is what
 the framework adds to the physics. For context, a third line times raw stepping of the
@@ -103,21 +103,15 @@ def paired(cfg: DictConfig, graph: BodyGraph, pset: ParameterSet) -> tuple[Sim, 
     n = cfg.num_envs
     rng = np.random.default_rng(cfg.seed)
     sim = Sim(graph, num_envs=n, nthread=cfg.nthread, seed=cfg.seed)
-    raw = Batch(sim.model, n, sim.batch.nthread)
     for address, (lo, hi) in RANDOMIZED.items():
         if any(address.startswith(k) for k in ("terrain",)) or _resolves(sim, address):
             p = sim.param(address)
-            values = p.nominal(sim.model)[None] * rng.uniform(lo, hi, size=(n, len(p.names), 1))
-            sim.write(address, values)
-            p.write(raw, values)
-    for param, values in (pset.resolved(sim.model) if pset else ()):
-        param.write(raw, values[None])
+            sim.write(address, p.nominal(sim.model)[None] * rng.uniform(lo, hi, size=(n, len(p.names), 1)))
     sim.set_const(np.arange(n))
     if pset:
         sim.apply(pset)
     sim.reset()
-    raw.set_const(np.arange(n))
-    raw.reset(keyframe=np.full(n, sim.key))
+    raw = sim.raw_twin()
     nominal = sim.batch.bind("ctrl").copy()
     targets = nominal[None] + 0.05 * rng.standard_normal((16, n, sim.model.nu))
     plain = Batch(sim.model, n, sim.batch.nthread)

@@ -4,12 +4,16 @@
     s2r bench train time_to_walk=false              # throughput only (about a minute)
 
 Side by side in one run, on the same compiled model, number of environments and
-substeps: (1) raw `Batch.step` physics throughput; (2) env collection with the policy
-in the loop (rsl_rl's `alg.act` + `LocomotionEnv.step`: rewards, resets, observations);
+substeps: (1) env collection with the policy in the loop (rsl_rl's `alg.act` +
+`LocomotionEnv.step`: rewards, resets, observations), the set-points it writes recorded;
+(2) raw `Batch.step` of the same physics: a bare Batch with the env's per-environment
+models (`Sim.raw_twin`), from the collection's start state, replaying those set-points;
 (3) the PPO update time of one iteration. Then (4) trains from scratch until the
 nominal walking criterion holds (≥ 7.2 cm/s for 20 s without falling in ≥ 90 % of
 nominal episodes) or `time_budget_s` runs out. Prints everything and the ratio
-collection ÷ raw; results.json: `ratio`, `time_to_walk_s` and the rest.
+collection ÷ raw (what the env and the policy add to the physics); for context also
+raw stepping of the standing robot at constant controls (`raw_standing_*`), which the
+walking physics costs more than. results.json: `ratio`, `time_to_walk_s` and the rest.
 """
 
 from __future__ import annotations
@@ -24,7 +28,7 @@ from mujoco.batch import Batch
 from omegaconf import DictConfig
 
 from policies.train_job import build_env, walk_check
-from policies.training import TrainBudget, make_runner, quiet, train, train_cfg
+from policies.training import TrainBudget, make_runner, quiet, train, train_cfg, update_threads
 from robots.graph import load_robot
 from transfer.apps.common import hydra_app
 from transfer.config_nodes import parameter_set, to_dict
@@ -33,7 +37,8 @@ from transfer.sim import read_set
 log = logging.getLogger(__name__)
 
 
-def _raw(env, steps: int) -> float:
+def _standing(env, steps: int) -> float:
+    """Env steps/s of a bare Batch of the nominal model, standing at constant controls."""
     sim = env.sim
     raw = Batch(sim.model, sim.num_envs, sim.batch.nthread)
     raw.reset(keyframe=np.full(sim.num_envs, sim.key))
@@ -44,13 +49,32 @@ def _raw(env, steps: int) -> float:
     return sim.num_envs * steps / (time.perf_counter() - start)
 
 
-def _collect(runner, env, steps: int) -> float:
+def _collect(runner, env, steps: int) -> tuple[float, Batch, list[np.ndarray]]:
+    """(env steps/s of collection, the raw twin at its start, the set-points of each step)."""
+    sim = env.sim
+    twin, ctrls = sim.raw_twin(), []
+    hooks = sim.step_hooks
+    sim.step_hooks = (*hooks, lambda s, rng: ctrls.append(s.ctrl.copy()))  # controls as written, before the physics
     obs = env.get_observations()
+    try:
+        start = time.perf_counter()
+        with torch.inference_mode():
+            for _ in range(steps):
+                obs, *_ = env.step(runner.alg.act(obs))
+        elapsed = time.perf_counter() - start
+    finally:
+        sim.step_hooks = hooks
+    return env.num_envs * steps / elapsed, twin, ctrls
+
+
+def _replay(twin: Batch, ctrls: list[np.ndarray], nstep: int) -> float:
+    """Env steps/s of raw Batch.step replaying the recorded set-points."""
+    ctrl = twin.bind("ctrl")
     start = time.perf_counter()
-    with torch.inference_mode():
-        for _ in range(steps):
-            obs, *_ = env.step(runner.alg.act(obs))
-    return env.num_envs * steps / (time.perf_counter() - start)
+    for c in ctrls:
+        ctrl[:] = c
+        twin.step(nstep=nstep)
+    return twin.nsim * len(ctrls) / (time.perf_counter() - start)
 
 
 @hydra_app("bench_train")
@@ -62,12 +86,16 @@ def main(cfg: DictConfig, out: Path) -> dict:
     env = build_env(cfg, graph, seed)
     tcfg = train_cfg(cfg)
     runner = make_runner(env, tcfg, out, graph.name, cfg.dr_name, to_dict(cfg.task))
+    update_threads(runner, cfg.get("torch_update_threads"))
     steps = int(tcfg["num_steps_per_env"])
-    raw_sps, col_sps = [], []
-    for _ in range(cfg.repeats):  # alternate, so both see the same machine load
-        raw_sps.append(_raw(env, steps))
-        col_sps.append(_collect(runner, env, steps))
-    raw, collect = float(np.median(raw_sps)), float(np.median(col_sps))
+    raw_sps, col_sps, stand_sps = [], [], []
+    _collect(runner, env, steps)  # warm up
+    for _ in range(cfg.repeats):  # alternate, so all see the same machine load
+        sps, twin, ctrls = _collect(runner, env, steps)
+        col_sps.append(sps)
+        raw_sps.append(_replay(twin, ctrls, env.sim.decimation))
+        stand_sps.append(_standing(env, steps))
+    raw, collect, standing = (float(np.median(v)) for v in (raw_sps, col_sps, stand_sps))
     # one full iteration's rollout, then time the update alone
     with quiet(out), torch.inference_mode():
         obs = env.get_observations()
@@ -82,17 +110,22 @@ def main(cfg: DictConfig, out: Path) -> dict:
     n, sub = env.num_envs, env.sim.decimation
     print(f"{graph.name}, {n} envs, {env.sim.batch.nthread} threads, {sub} substeps, "
           f"{steps} steps per env per iteration:")
-    print(f"  raw Batch.step            {raw:9.0f} env steps/s ({raw * sub:9.0f} physics steps/s)")
+    print(f"  raw Batch.step            {raw:9.0f} env steps/s ({raw * sub:9.0f} physics steps/s), "
+          f"the collection's physics replayed")
     print(f"  collection (env + policy) {collect:9.0f} env steps/s   ratio collection/raw = {collect / raw:.3f}")
+    print(f"  (raw Batch.step standing at constant controls: {standing:.0f} env steps/s; "
+          f"collection/that = {collect / standing:.3f})")
     print(f"  PPO update                {update_s:9.3f} s per iteration ({n * steps} samples); "
           f"collection {n * steps / collect:.3f} s")
     results = {"robot": graph.name, "num_envs": n, "raw_env_steps_per_s": raw, "raw_physics_steps_per_s": raw * sub,
                "collection_env_steps_per_s": collect, "ratio": collect / raw, "ppo_update_s": update_s,
+               "raw_standing_env_steps_per_s": standing, "collection_over_raw_standing": collect / standing,
                "collection_s_per_iteration": n * steps / collect, "time_to_walk_s": None,
                "set": read_set(env.sim, parameter_set(cfg))}
     if cfg.time_to_walk:
         fresh = make_runner(build_env(cfg, graph, seed), tcfg, out, graph.name, cfg.dr_name,
                             to_dict(cfg.task))
+        update_threads(fresh, cfg.get("torch_update_threads"))
         budget = TrainBudget(cfg.max_iterations, cfg.time_budget_s, cfg.eval_every, cfg.max_diverged_fraction)
         result = train(fresh, fresh.env, graph, fresh.env.task, out, budget, walk_check(cfg, graph, stop_when_walking=True),
                        seed)

@@ -66,6 +66,8 @@ RULES: dict[str, Rule] = {
     "history_len": Rule("int", 0, 10_000),
     "nthread": Rule("int", 1, 1024, what="physics threads; null: all cores", optional=True),
     "torch_threads": _THREADS,
+    "torch_update_threads": Rule("int", 1, 1024, what="torch threads of the learner's update; null: torch_threads",
+                                 optional=True),
     "seed": Rule("int", 0, 2**63 - 1),
     "num_seeds": Rule("int", 1, 1_000_000),
     "seeds": Rule("int", 1, 1_000_000),
