@@ -9,6 +9,7 @@ repeats: 5        # trials of each, alternating; the median is reported
 nthread: null     # null: all cores
 seed: 0
 set: null         # ad-hoc Params on top of the per-env randomization (set= wins)
+scan: false       # true: also time the height scan on boards of every class, its share of the env step
 peer: null        # gymnasium: also time gymnasium's Sync/AsyncVectorEnv on the same model (extra: bench)
 peer_num_envs: 64 # envs of the peer comparison (AsyncVectorEnv: one worker process each)
 

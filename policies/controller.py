@@ -13,7 +13,11 @@ rate that steers towards it (`WalkTask.policy_command`), as in training. With
 `history_len` > 0 it also keeps the last `history_len` observations and feeds them as
 the `history` group (adaptive students, `policies.adapt_models`), as the training env
 does: oldest first, the current one last, filled with the first observation of an
-episode. `last_obs` is what the actor saw last.
+episode. `last_obs` is what the actor saw last. A perceptive policy (`task.height_scan`)
+reads the terrain from the simulator it runs on: `transfer.episodes.run_episode` hands it
+the Sim (`attach`), and it scans the boards there (`transfer.height_scan`), through a
+map displaced by `map_error` (dx, dy, dz [m], dyaw [rad]) if one is given: a target's
+registration error.
 """
 
 from __future__ import annotations
@@ -31,6 +35,7 @@ from tensordict import TensorDict
 
 from robots.errors import UserError
 from robots.graph import BodyGraph
+from transfer.height_scan import HeightScan
 from transfer.tasks.walk import WalkLayout, WalkTask, proprio
 
 log = logging.getLogger(__name__)
@@ -46,6 +51,7 @@ class PolicyController:
     task: WalkTask
     command: tuple[float, float] = (0.10, 0.0)  # (vx [m/s], yaw rate [rad/s] or, task.heading_gain > 0, heading [rad])
     history_len: int = 0  # > 0: feed the `history` group too
+    map_error: tuple[float, float, float, float] | None = None  # a perceptive policy's map, displaced
     _last: np.ndarray | None = field(default=None, init=False)
     _history: np.ndarray | None = field(default=None, init=False)
     last_obs: TensorDict | None = field(default=None, init=False)
@@ -53,7 +59,22 @@ class PolicyController:
     def __post_init__(self) -> None:
         self.layout = WalkLayout.from_model(self.graph, self.model)
         self.prior = self.task.prior(self.graph, self.model)
+        self.scan = HeightScan.of(self.graph, self.model) if self.task.height_scan else None
+        self._sim = None
         self.actor.eval()
+
+    def attach(self, sim) -> None:
+        """The Sim this controller runs on: a perceptive policy scans its terrain."""
+        self._sim = sim
+
+    def _scan(self, qpos: np.ndarray, yaw: np.ndarray) -> np.ndarray:
+        if self._sim is None:
+            raise UserError("a perceptive policy (task.height_scan) needs the terrain: run it through "
+                            "transfer.episodes.run_episode, or attach(sim) first")
+        assert self.scan is not None
+        b = self.layout.base_qpos
+        error = None if self.map_error is None else np.broadcast_to(np.asarray(self.map_error, float), (len(qpos), 4))
+        return self.scan.observe(self._sim, qpos[:, b : b + 3], yaw, error)
 
     def reset(self) -> None:
         self._last = None
@@ -69,6 +90,8 @@ class PolicyController:
         phase = None if self.prior is None else self.prior.phase_obs(t)
         p = proprio(self.layout, qpos, qvel)
         obs = self.task.observe(p, self._last, self.task.policy_command(cmd, p.yaw), phase)
+        if self.scan is not None:
+            obs = np.concatenate([obs, self._scan(qpos, p.yaw)], axis=1)
         groups = {"policy": torch.as_tensor(obs, dtype=torch.float32)}
         if self.history_len:
             new = obs[:, None]

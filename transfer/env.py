@@ -10,7 +10,11 @@ Observation groups (`num_envs` rows each):
 - `critic`: privileged — the noiseless policy observation, base linear velocity in the
   base frame, the true Params of each environment read back from the batch (every Param
   the DR randomizes, as value/nominal − 1), the ground height under each foot relative
-  to the base's ground, and the command.
+  to the base's ground, the base height, and with `task.height_scan` the noiseless scan.
+  With `task.height_scan` the policy observation ends with the height scan
+  (`transfer.height_scan`) as the DR's perception terms corrupt it
+  (`transfer.dr.perception`: noise, map offset, dropped points, latency); the DR's
+  `ObservationNoise` applies to the proprioception before it.
 - `history` (if `history_len` > 0): the last `history_len` policy observations,
   oldest first, flattened; for adaptation modules.
 - `privileged` (if the DR randomizes Params): the compact privileged vector of
@@ -50,6 +54,7 @@ from tensordict import TensorDict
 
 from robots.graph import BodyGraph
 from transfer.episodes import fallen
+from transfer.height_scan import HeightScan
 from transfer.privileged import PrivilegedParams
 from transfer.sim import Sim
 from transfer.tasks.walk import WalkLayout, WalkTask, proprio
@@ -79,6 +84,8 @@ class LocomotionEnv(VecEnv):
                        reset_hooks=hooks, step_hooks=steps)
         self.has_terrain = terrain is not None
         self.noise = dr.observation_noise() if dr is not None else None
+        self.perception = dr.perception() if dr is not None else None
+        self.scan = HeightScan.of(graph, self.sim.model) if task.height_scan else None
         self.layout = WalkLayout.from_model(graph, self.sim.model)
         self.prior = task.prior(graph, self.sim.model)
         self.num_actions = self.sim.model.nu
@@ -127,6 +134,7 @@ class LocomotionEnv(VecEnv):
         else:
             self.sim.reset_hooks, self.sim.step_hooks = tuple(hooks), tuple(steps)
         self.noise = dr.observation_noise()
+        self.perception = dr.perception()
         for v in self._episode_sums.values():
             v[:] = 0.0
         self._restart()
@@ -168,8 +176,8 @@ class LocomotionEnv(VecEnv):
         extras: dict[str, Any] = {"time_outs": torch.as_tensor(time_out & ~fell), "log": {}}
         ids = np.flatnonzero(done)
         if len(ids):
-            if self.final_obs:
-                extras["final_obs"] = self._tensordict(self._observe())
+            if self.final_obs:  # the perception's latency buffer advances once per step: not here
+                extras["final_obs"] = self._tensordict(self._observe(perceive=False))
             extras["log"] = {**self._episode_log(ids, fell),
                              "/episode/diverged_rate": float(self.sim.diverged[ids].mean())}
             self.episodes_fell += int(fell[ids].sum())
@@ -193,18 +201,36 @@ class LocomotionEnv(VecEnv):
             return self.layout.nominal_ctrl
         return self.prior.ctrl(self.sim.time, self.sim.qpos, self.command)
 
-    def _observe(self) -> dict[str, np.ndarray]:
+    def _observe(self, perceive: bool = True) -> dict[str, np.ndarray]:
         ground = self._base_ground()
         p = proprio(self.layout, self.sim.qpos, self.sim.qvel, ground)
         phase = None if self.prior is None else self.prior.phase_obs(self.sim.time)
         clean = self.task.observe(p, self.action, self.task.policy_command(self.command, p.yaw), phase)
         noisy = self.noise.apply(clean, self.rng) if self.noise is not None else clean
         feet = self._foot_heights() - ground[:, None] if self.has_terrain else np.zeros_like(self.air_time)
-        critic = np.concatenate([clean, p.lin_vel, self.params_obs, feet, p.height[:, None]], axis=1)
-        out = {"policy": noisy, "critic": critic}
+        critic = [clean, p.lin_vel, self.params_obs, feet, p.height[:, None]]
+        if self.scan is not None:
+            seen, true_scan = self._scan(p.yaw, perceive)
+            noisy = np.concatenate([noisy, seen], axis=1)
+            critic.append(true_scan)
+        out = {"policy": noisy, "critic": np.concatenate(critic, axis=1)}
         if self.privileged.width:
             out["privileged"] = self.privileged_obs.copy()
         return out
+
+    def _scan(self, yaw: np.ndarray, perceive: bool) -> tuple[np.ndarray, np.ndarray]:
+        """(what the policy sees, the true scan), (n, P) each."""
+        assert self.scan is not None
+        b = self.layout.base_qpos
+        xy, z = self.sim.qpos[:, b : b + 2], self.sim.qpos[:, b + 2]
+        ground = self.scan.heights(self.sim, xy, yaw)
+        true_scan = self.scan.normalize(z, ground)
+        if not perceive or self.perception is None:
+            return true_scan, true_scan
+        error = self.perception.map_error
+        seen = ground if error is None else self.scan.heights(self.sim, xy, yaw, error)
+        seen = self.scan.normalize(z, seen + self.perception.height_noise(seen.shape, self.rng))
+        return self.perception.perceive(seen, self.rng), true_scan
 
     def _tensordict(self, obs: dict[str, np.ndarray]) -> TensorDict:
         data = {k: torch.as_tensor(v, dtype=torch.float32) for k, v in obs.items()}
@@ -222,6 +248,8 @@ class LocomotionEnv(VecEnv):
         self.command[ids] = self.task.sample_commands(self.rng, len(ids))
         if self.noise is not None:
             self.noise.reset(ids, self.rng, self._obs_width())
+        if self.perception is not None:
+            self.perception.reset(ids, self.rng, self.num_envs)
         if self._priv_params:
             cols = [(self.sim.read(a, ids) / np.where(self.sim.nominal(a) == 0, 1.0, self.sim.nominal(a))[None] - 1.0)
                     .reshape(len(ids), -1) for a in self._priv_nominal.values()]

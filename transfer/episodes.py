@@ -54,9 +54,13 @@ def run_episode(sim: Sim, controller: Controller, duration_s: float,
     """Reset sim and step it under controller for duration_s, sampling every control step.
 
     before_step(k) runs before control step k (a Param jump, say), after_step(k) after it
-    (reading what the controller saw, say).
+    (reading what the controller saw, say). A controller with an `attach(sim)` method is
+    handed the Sim first (a perceptive policy reads its terrain).
     """
     sim.reset()
+    attach = getattr(controller, "attach", None)
+    if callable(attach):
+        attach(sim)
     base = sim.graph.meta.base_body or sim.graph.bodies[0].name
     body = sim.model.body(base).id
     xpos, xmat = sim.batch.bind("xpos"), sim.batch.bind("xmat")

@@ -253,6 +253,50 @@ class Sim:
                                       np.broadcast_to(y, out.shape)[..., ids])
         return out
 
+    def ground_height_rows(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
+        """Ground height [m] under world points (num_envs, P): row e on environment e's board.
+
+        The same triangles as `ground_height`, in one indexed read of every board's
+        heights (a flat array with a zero board for environments on the plane) where all
+        boards share one grid; otherwise `ground_height`.
+        """
+        flat = self._flat_boards
+        if flat is None:
+            return self.ground_height(x.T, y.T).T
+        heights, start, ncol, nrow, (half_x, half_y), (sx, sy) = flat
+        u = (x + half_x) * sx
+        v = (y + half_y) * sy
+        c = np.clip(np.floor(u), 0, ncol - 2)
+        r = np.clip(np.floor(v), 0, nrow - 2)
+        fu = np.clip(u - c, 0.0, 1.0)
+        fv = np.clip(v - r, 0.0, 1.0)
+        idx = (r * ncol + c).astype(np.intp)
+        idx += start[:, None]
+        h00 = heights.take(idx)
+        h01 = heights.take(idx + 1)
+        h10 = heights.take(idx + ncol)
+        h11 = heights.take(idx + (ncol + 1))
+        # cells split along the (r, c)-(r+1, c+1) diagonal, as `transfer.terrain.height_at`
+        lower = h00 + fu * (h01 - h00) + fv * (h11 - h01)
+        upper = h00 + fv * (h10 - h00) + fu * (h11 - h10)
+        return np.where(fu >= fv, lower, upper)
+
+    @functools.cached_property
+    def _flat_boards(self):
+        """(flat heights, start index per env, ncol, nrow, half sizes, cells per m) if the boards share a grid."""
+        groups = self._board_groups
+        if not groups or len({(b.size_m, b.resolution_m) for b in groups}) != 1:
+            return None
+        boards = list(groups)
+        nrow, ncol = groups[boards[0]][1].shape
+        length, width = boards[0].size_m
+        # float32, as MuJoCo stores a heightfield: half the memory traffic of a scan of 512 boards
+        heights = np.concatenate([*(groups[b][1].ravel() for b in boards), np.zeros(nrow * ncol)]).astype(np.float32)
+        start = np.full(self.num_envs, len(boards) * nrow * ncol, dtype=np.intp)  # the zero board: the plane
+        for i, b in enumerate(boards):
+            start[groups[b][0]] = i * nrow * ncol
+        return heights, start, ncol, nrow, (length / 2, width / 2), ((ncol - 1) / length, (nrow - 1) / width)
+
     @functools.cached_property
     def _scratch(self) -> mujoco.MjData:
         return mujoco.MjData(self.model)

@@ -15,6 +15,13 @@ moving set-points cost the physics itself (more contact and solver work), not th
 framework. Trials alternate raw, framework and nominal so all see the same machine load;
 the median of `repeats` is kept.
 
+    s2r bench sim scan=true                # also the height scan's share of the env step, on boards
+
+`scan=true` builds a second Sim with a board of every class per environment (8 cm) and
+times raw stepping (its twin), the framework's step, and the framework's step with the
+height scan (`transfer.height_scan`) read after it, alternating; it prints the scan's
+share of the env step (1 - with scan / without) and results.json gets `scan_*`.
+
     s2r bench sim peer=gymnasium           # needs the bench extra: pip install 'sim2real-transfer[bench]'
 
 `peer=gymnasium` also times what a CPU user would pick instead, at `peer_num_envs`
@@ -42,9 +49,11 @@ from robots.errors import UserError, did_you_mean
 from robots.graph import NOMINAL_KEY, BodyGraph, load_robot
 from transfer.apps.common import hydra_app
 from transfer.config_nodes import parameter_set
+from transfer.height_scan import HeightScan
 from transfer.parameter_set import ParameterSet
 from transfer.sim import Sim, read_set
-from transfer.terrain import compile_world
+from transfer.spatial import yaw
+from transfer.terrain import KINDS, TerrainSpec, compile_world
 
 log = logging.getLogger(__name__)
 
@@ -55,6 +64,8 @@ RANDOMIZED = {
     "terrain/friction": (0.6, 1.2),
 }
 PEERS = ("gymnasium",)
+SCAN_BOARD_CM = 8.0
+"""Obstacle height of the boards `scan=true` times the scan on [cm] (LittleDog's 8.0 cm boards)."""
 
 
 def _time_raw(batch: Batch, targets: np.ndarray, steps: int, nstep: int) -> float:
@@ -67,13 +78,15 @@ def _time_raw(batch: Batch, targets: np.ndarray, steps: int, nstep: int) -> floa
     return time.perf_counter() - start
 
 
-def _time_framework(sim: Sim, targets: np.ndarray, steps: int) -> float:
+def _time_framework(sim: Sim, targets: np.ndarray, steps: int, scan: HeightScan | None = None) -> float:
     base = sim.model.body(sim.graph.meta.base_body or sim.graph.bodies[0].name).id
     xpos, xquat = sim.batch.bind("xpos"), sim.batch.bind("xquat")
     start = time.perf_counter()
     for k in range(steps):
         sim.step(targets[k % len(targets)])
         obs = np.concatenate([sim.qpos, sim.qvel, xpos[:, base, 2:], xquat[:, base]], axis=1)
+        if scan is not None:
+            obs = np.concatenate([obs, scan.observe(sim, xpos[:, base], yaw(xquat[:, base]))], axis=1)
     elapsed = time.perf_counter() - start
     assert np.isfinite(obs).all()
     return elapsed
@@ -90,6 +103,8 @@ def main(cfg: DictConfig, out: Path) -> dict:
     peers = _peers(cfg, graph, pset) if cfg.peer else None
     try:
         results = _raw_vs_framework(cfg, graph, pset)
+        if cfg.scan:
+            results |= _scan_cost(cfg, graph, pset)
         if peers is not None:
             results |= _framework_vs_peers(cfg, graph, pset, *peers)
     finally:
@@ -153,6 +168,36 @@ def _raw_vs_framework(cfg: DictConfig, graph: BodyGraph, pset: ParameterSet) -> 
     print(f"  (raw Batch.step of the nominal model at constant controls: {plain_sps:.0f} env steps/s; "
           f"framework/that = {fw_sps / plain_sps:.3f}, the randomized physics' own cost)")
     return results
+
+
+def _scan_cost(cfg: DictConfig, graph: BodyGraph, pset: ParameterSet) -> dict:
+    """The height scan's share of the env step, on boards of every class (one per environment)."""
+    n, steps = cfg.num_envs, cfg.steps
+    classes = [k for k in KINDS if k != "flat"]
+    boards = [TerrainSpec(classes[i % len(classes)], SCAN_BOARD_CM, seed=i) for i in range(n)]
+    sim = Sim(graph, num_envs=n, terrain=boards, nthread=cfg.nthread, seed=cfg.seed)
+    if pset:
+        sim.apply(pset)
+    sim.reset()
+    scan = HeightScan.of(graph, sim.model)
+    raw = sim.raw_twin()
+    rng = np.random.default_rng(cfg.seed)
+    targets = sim.ctrl.copy()[None] + 0.05 * rng.standard_normal((16, n, sim.model.nu))
+    _time_raw(raw, targets, 5, sim.decimation), _time_framework(sim, targets, 5, scan)
+    t_raw, t_plain, t_scan = [], [], []
+    for _ in range(cfg.repeats):
+        t_raw.append(_time_raw(raw, targets, steps, sim.decimation))
+        t_plain.append(_time_framework(sim, targets, steps))
+        t_scan.append(_time_framework(sim, targets, steps, scan))
+    raw_sps, plain_sps, scan_sps = (n * steps / float(np.median(t)) for t in (t_raw, t_plain, t_scan))
+    share = 1.0 - scan_sps / plain_sps
+    print(f"  on boards ({len(classes)} classes at {SCAN_BOARD_CM:g} cm), height scan of {scan.size} points "
+          f"({scan.grid.nx} x {scan.grid.ny}, {100 * scan.grid.spacing_m:.3g} cm apart):")
+    print(f"    raw Batch.step {raw_sps:10.0f}   framework {plain_sps:10.0f}   framework + scan {scan_sps:10.0f} env steps/s")
+    print(f"    scan share of the env step = {share:.3f} (framework + scan / raw = {scan_sps / raw_sps:.3f})")
+    return {"scan_points": scan.size, "scan_raw_env_steps_per_s": raw_sps, "scan_framework_env_steps_per_s": plain_sps,
+            "scan_framework_with_scan_env_steps_per_s": scan_sps, "scan_share_of_env_step": share,
+            "scan_ratio_with_scan_over_raw": scan_sps / raw_sps}
 
 
 def _peer_model(graph: BodyGraph, pset: ParameterSet):

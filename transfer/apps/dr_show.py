@@ -103,7 +103,7 @@ def _headline(entry: dict[str, Any]) -> str:
         lo, hi = entry["heights_cm"]
         return (f"TerrainTerm   boards {', '.join(entry['classes'])}, {lo:g}-{hi:g} cm, "
                 f"seeds {entry['seeds'][0]}-{entry['seeds'][1]} (drawn when the Sim is built)")
-    return kind
+    return f"{kind:13s} {entry['summary']}" if "summary" in entry else kind
 
 
 def _rel(p: dict[str, Any]) -> str:

@@ -15,6 +15,8 @@ compound; `Push` adds a step hook. Modules, one concept each:
 - `param_terms`: `ParamTerm`, any Param in scale / offset / absolute mode;
 - `inertia`: `InertiaTerm`, mass and inertia scaled together (stays a valid body);
 - `disturbances`: `ObservationNoise`, `Push`, `GravityTilt`;
+- `perception`: `ScanNoise`, `MapOffset`, `ScanLatency`, `ScanDropout`: errors of the
+  height scan a perceptive policy sees (`Perception` applies them in the env);
 - `boards`: `TerrainTerm`, a board per environment, drawn when the Sim is built;
 - `curriculum`: `Curriculum`, `CurriculumState`, `widen`;
 - `build`: `build_dr` (config -> `DR`) and its one-line config errors.
@@ -28,6 +30,7 @@ from transfer.dr.curriculum import Curriculum, CurriculumState, widen
 from transfer.dr.disturbances import GravityTilt, ObservationNoise, Push
 from transfer.dr.inertia import InertiaTerm
 from transfer.dr.param_terms import ParamTerm
+from transfer.dr.perception import MapOffset, Perception, ScanDropout, ScanLatency, ScanNoise
 
 __all__ = [
     "DR",
@@ -35,9 +38,14 @@ __all__ = [
     "CurriculumState",
     "GravityTilt",
     "InertiaTerm",
+    "MapOffset",
     "ObservationNoise",
     "ParamTerm",
+    "Perception",
     "Push",
+    "ScanDropout",
+    "ScanLatency",
+    "ScanNoise",
     "TerrainTerm",
     "build_dr",
     "widen",

@@ -19,7 +19,7 @@ silently win). At most one entry may be a `Curriculum`; it is `DR.curriculum`.
 
 A term is a reset hook `(sim, ids, rng) -> None` (callable), and may have a step hook
 `step(sim, rng)`, a `check(model)` and `marginals(model) -> {address: ParamTerm}`; the
-observation noise and terrain term are neither hook, see their modules.
+observation noise, the perception terms and the terrain term are neither hook, see their modules.
 """
 
 from __future__ import annotations
@@ -42,8 +42,10 @@ from transfer.dr.boards import TerrainTerm
 from transfer.dr.curriculum import Curriculum, widen
 from transfer.dr.disturbances import ObservationNoise
 from transfer.dr.param_terms import ParamTerm
+from transfer.dr.perception import Perception
 
-TERMS = ("ParamTerm", "InertiaTerm", "Push", "GravityTilt", "ObservationNoise", "TerrainTerm", "Curriculum")
+TERMS = ("ParamTerm", "InertiaTerm", "Push", "GravityTilt", "ObservationNoise", "ScanNoise", "MapOffset",
+         "ScanLatency", "ScanDropout", "TerrainTerm", "Curriculum")
 """Term classes of `transfer.dr`, named in `_target_: transfer.dr.<name>`."""
 
 
@@ -77,6 +79,11 @@ class DR:
 
     def observation_noise(self) -> ObservationNoise | None:
         return next((t for t in self.terms.values() if isinstance(t, ObservationNoise)), None)
+
+    def perception(self) -> Perception | None:
+        """The perception terms' state for one env (`transfer.dr.perception`), or None without any."""
+        perception = Perception.of(self)
+        return perception if perception.active else None
 
     def terrain(self) -> TerrainTerm | None:
         return next((t for t in self.terms.values() if isinstance(t, TerrainTerm)), None)

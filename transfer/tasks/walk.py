@@ -15,7 +15,9 @@ Observation `policy` (the deployable one, proprioception only), per environment:
   base angular velocity in the base frame (3) [rad/s] · gravity direction in the base
   frame (3) · command (vx [m/s], yaw rate [rad/s]) (2) · joint positions − nominal (nu)
   [rad] · joint velocities (nu) [rad/s] · last action (nu) · with the trot prior, the
-  gait phase (sin, cos) (2).
+  gait phase (sin, cos) (2) · with `height_scan`, the terrain around the base
+  (`transfer.height_scan`, 187 values), as the DR's perception terms corrupt it
+  (`transfer.dr.perception`); the critic gets it noiseless.
 
 Command: (vx [m/s], yaw). With `heading_gain` 0 the yaw entry is a yaw rate [rad/s],
 drawn in `command_yaw_rad_s`. With `heading_gain` > 0 it is a target heading [rad] in the
@@ -83,6 +85,7 @@ class WalkTask:
     gait_prior: str = "trot"  # trot: residuals on a trot generator (transfer.tasks.gait_prior); none
     heading_gain: float = 0.0  # >0: the yaw command is a heading, tracked at this rate [1/s]
     command_heading_rad: tuple[float, float] = (-0.5, 0.5)  # target headings (heading_gain > 0) [rad]
+    height_scan: bool = False  # the policy also sees the terrain around the base (transfer.height_scan)
     rewards: WalkRewards = field(default_factory=WalkRewards)
 
     def __post_init__(self) -> None:
