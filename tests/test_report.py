@@ -159,3 +159,17 @@ def test_plots_skipped_without_metadata(tmp_path, caplog):
     assert not (tmp_path / "speed_vs_height.png").exists() and not (tmp_path / "robustness.png").exists()
     assert "skipping speed_vs_height.png" in caplog.text and "skipping robustness.png" in caplog.text
     assert "speed_vs_height.png: not drawn" in (tmp_path / "report.md").read_text()
+
+
+def test_rows_on_boards_carry_their_obstacle_height_and_the_speed_plot_has_a_panel_per_class(tmp_path):
+    from transfer.report_plots import plot_speed_vs_height
+
+    summary = summarize_rows(_rows(robots=("littledog",)), np.random.default_rng(0))
+    boards = [r for r in summary if not r["pooled"] and r.get("board")]
+    assert {(r["board"], r["obstacle_height_cm"]) for r in boards} == set(BOARDS)
+    assert all("obstacle_height_cm" not in r for r in summary if r.get("sweep_value") is not None)
+    assert plot_speed_vs_height(summary, tmp_path / "speed.png")
+    from matplotlib.image import imread
+
+    height_px = imread(tmp_path / "speed.png").shape[0]  # one 3-inch panel per board class, stacked
+    assert height_px == pytest.approx(3.0 * len(BOARDS) * 110, rel=0.02)

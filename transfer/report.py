@@ -158,6 +158,8 @@ def _summarize(key: tuple, group: list[dict], rng: np.random.Generator) -> dict:
             row[meta] = found.pop()
         elif found:
             logger.warning("%s: %s differs between episodes (%s); left out", key, meta, sorted(found, key=str))
+    if row.get("height_cm") is not None and row.get("board") not in (None, "flat"):
+        row["obstacle_height_cm"] = row["height_cm"]  # the LittleDog metric's x axis: a board's obstacle height
     return row
 
 

@@ -102,17 +102,19 @@ def plot_success_by_member(summary: list[dict], path: Path) -> bool:
 
 
 def plot_speed_vs_height(summary: list[dict], path: Path) -> bool:
-    """Mean speed against obstacle height per method, with the program metrics drawn in."""
+    """Mean speed against obstacle height per method, a panel per robot and board class, the program metrics drawn in."""
     rows = [r for r in summary if not r["pooled"] and r.get("height_cm") is not None and r["speed_cm_s"] is not None]
     if not rows:
         logger.info("skipping %s: no per-member rows with height_cm and a speed", path.name)
         return False
     colors = _colors(rows)
-    bodies = _by_robot(rows)
-    fig, axes = _figure(len(bodies), 7.0, 3.4)
+    panels: dict[tuple[str, str], list[dict]] = {}
+    for r in rows:
+        panels.setdefault((r["robot"], str(r.get("board") or "all boards")), []).append(r)
+    fig, axes = _figure(len(panels), 7.0, 3.0)
     metric_h = [m.height_cm for m in LEARNING_LOCOMOTION_METRICS]
     metric_v = [m.speed_cm_s for m in LEARNING_LOCOMOTION_METRICS]
-    for ax, (robot, body) in zip(axes, bodies.items()):
+    for ax, ((robot, board), body) in zip(axes, panels.items()):
         for method in dict.fromkeys(r["method"] for r in body):
             mine = sorted((r for r in body if r["method"] == method), key=lambda r: r["height_cm"])
             h = np.array([r["height_cm"] for r in mine], dtype=float)
@@ -131,7 +133,7 @@ def plot_speed_vs_height(summary: list[dict], path: Path) -> bool:
                         textcoords="offset points", xytext=(5, 5), fontsize=7)
         ax.set_xlabel("obstacle height [cm]")
         ax.set_ylabel("forward speed [cm/s]")
-        ax.set_title(f"{robot}: speed against obstacle height (95% bootstrap)")
+        ax.set_title(f"{robot}, {board}: speed against obstacle height (95% bootstrap)")
         ax.legend(fontsize=8)
     return _save(fig, path)
 
