@@ -7,6 +7,7 @@ defaults:
   - policy: ppo
   - adapt: null            # adapt=rma: privileged teacher + adaptation module (configs/adapt/)
   - _self_
+  - preset: null           # preset=perceptive: the height scan, dr=perceptive, 60 minutes (configs/preset/)
 
 num_envs: 512
 max_iterations: 1500

@@ -125,3 +125,16 @@ def test_a_perceptive_policy_controller_sees_what_the_env_showed():
     lost = PolicyController(env.graph, env.sim.model, actor, env.task)
     with pytest.raises(UserError, match="needs the terrain"):
         lost(env.sim.time, env.sim.qpos, env.sim.qvel)
+
+
+def test_the_perceptive_preset_turns_on_the_scan_and_the_perception_dr_and_yields_to_the_command_line():
+    from hydra import compose, initialize_config_dir
+
+    from transfer.apps.common import CONFIG_DIR
+
+    with initialize_config_dir(config_dir=str(CONFIG_DIR), version_base=None):
+        cfg = compose("train", overrides=["preset=perceptive", "time_budget_s=60"], return_hydra_config=True)
+    assert cfg.task.height_scan and cfg.hydra.runtime.choices.dr == "perceptive"
+    assert cfg.time_budget_s == 60 and cfg.max_iterations == 100000
+    dr = build_dr(cfg.dr)
+    assert dr.perception() is not None and dr.terrain() is not None

@@ -1,0 +1,13 @@
+# @package _global_
+# s2r train preset=perceptive: a policy that sees the terrain (task.height_scan), trained
+# under wide DR with the perception errors (dr=perceptive) over the terrain curriculum,
+# for up to 60 minutes on 2 cores. Resumable (resume=true run_dir=...); three seeds:
+#   s2r train -m preset=perceptive seed=0,1,2
+# The blind control is the same run with task.height_scan=false.
+defaults:
+  - override /dr: perceptive
+
+task:
+  height_scan: true
+time_budget_s: 3600
+max_iterations: 100000
