@@ -83,7 +83,7 @@ class PolicyController:
     def __call__(self, time_s: np.ndarray, qpos: np.ndarray, qvel: np.ndarray) -> np.ndarray:
         n = len(qpos)
         if self._last is None or len(self._last) != n or np.all(np.asarray(time_s) <= self.model.opt.timestep * 2):
-            self._last = np.zeros((n, self.model.nu))
+            self._last = np.zeros((n, self.task.num_actions(self.model.nu)))
             self._history = None
         cmd = np.broadcast_to(np.asarray(self.command, float), (n, 2))
         t = np.broadcast_to(np.asarray(time_s, float), (n,))
@@ -103,8 +103,9 @@ class PolicyController:
             action = self.actor(self.last_obs)
         a = np.clip(action.numpy().astype(np.float64), -self.task.action_clip, self.task.action_clip)
         self._last = a
-        base = self.layout.nominal_ctrl if self.prior is None else self.prior.ctrl(t, qpos, cmd)
-        return base + self.task.action_scale * a
+        joints, gait = self.task.split_actions(a, self.model.nu)
+        base = self.layout.nominal_ctrl if self.prior is None else self.prior.ctrl(t, qpos, cmd, gait)
+        return base + self.task.action_scale * joints
 
 
 def latest_checkpoint(run_dir: Path) -> Path:

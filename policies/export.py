@@ -22,17 +22,24 @@ from policies.controller import deployed_checkpoint, load_actor
 from robots.errors import require
 from robots.graph import load_robot
 from robots.params import resolve
+from transfer.height_scan import HeightScan
 from transfer.tasks.walk import WalkLayout
 from transfer.terrain import compile_world
 
 log = logging.getLogger(__name__)
 
 
-def observation_layout(nu: int) -> list[dict]:
-    """(name, start, stop, units) of the walk task's policy observation."""
+def observation_layout(nu: int, num_actions: int | None = None, phase: bool = False,
+                       scan_points: int = 0) -> list[dict]:
+    """(name, start, stop, units) of the walk task's policy observation (`transfer.tasks.walk`)."""
     parts = [("base_angular_velocity", 3, "rad/s, base frame"), ("gravity_direction", 3, "unit, base frame"),
              ("command", 2, "vx m/s, yaw rate rad/s"), ("joint_position_offset", nu, "rad, minus default pose"),
-             ("joint_velocity", nu, "rad/s"), ("last_action", nu, "unitless")]
+             ("joint_velocity", nu, "rad/s"), ("last_action", nu if num_actions is None else num_actions, "unitless")]
+    if phase:
+        parts.append(("gait_phase", 2, "sin, cos of the trot prior's phase"))
+    if scan_points:
+        parts.append(("height_scan", scan_points, "(base z - terrain z - nominal height) / leg length, clipped to +-1, "
+                                                  "17 x 11 yaw-aligned grid, heading-major"))
     out, start = [], 0
     for name, width, units in parts:
         out.append({"name": name, "start": start, "stop": start + width, "units": units})
@@ -63,7 +70,9 @@ def export(run_dir: Path, out: Path) -> dict:
         "default_pose_rad": layout.nominal_ctrl.tolist(),
         "action_scale_rad": float(task["action_scale"]), "action_clip": float(task["action_clip"]),
         "control_rate_hz": 1.0 / graph.meta.control_dt_s, "pd_rate_hz": 1.0 / graph.meta.timestep_s,
-        "observation": observation_layout(model.nu), "obs_dim": int(info["obs_dims"]["policy"]),
+        "observation": observation_layout(model.nu, int(info["num_actions"]), task.get("gait_prior", "trot") == "trot",
+                                          HeightScan.of(graph, model).size if task.get("height_scan") else 0),
+        "obs_dim": int(info["obs_dims"]["policy"]),
         "inputs": ["obs"], "outputs": ["actions"],
     }
     (out / "policy_meta.json").write_text(json.dumps(meta, indent=2) + "\n")

@@ -88,7 +88,7 @@ class LocomotionEnv(VecEnv):
         self.scan = HeightScan.of(graph, self.sim.model) if task.height_scan else None
         self.layout = WalkLayout.from_model(graph, self.sim.model)
         self.prior = task.prior(graph, self.sim.model)
-        self.num_actions = self.sim.model.nu
+        self.num_actions = task.num_actions(self.sim.model.nu)
         self.dt = self.sim.dt
         self.max_episode_length = int(round(task.episode_s / self.dt))
         self.resample_steps = max(1, int(round(task.resample_s / self.dt)))
@@ -160,7 +160,8 @@ class LocomotionEnv(VecEnv):
     def step(self, actions: torch.Tensor):
         a = np.clip(actions.detach().cpu().numpy().astype(np.float64), -self.task.action_clip, self.task.action_clip)
         self.last_action, self.action = self.action, a
-        self.sim.step(self._base_ctrl() + self.task.action_scale * a)
+        joints, gait = self.task.split_actions(a, self.sim.model.nu)
+        self.sim.step(self._base_ctrl(gait) + self.task.action_scale * joints)
         self._ep_len += 1
         self.env_steps += self.num_envs
         ground = self._base_ground()
@@ -196,10 +197,10 @@ class LocomotionEnv(VecEnv):
                 torch.as_tensor(done, dtype=torch.long), extras)
 
     # --- internals ------------------------------------------------------------------
-    def _base_ctrl(self) -> np.ndarray:
+    def _base_ctrl(self, gait: np.ndarray | None = None) -> np.ndarray:
         if self.prior is None:
             return self.layout.nominal_ctrl
-        return self.prior.ctrl(self.sim.time, self.sim.qpos, self.command)
+        return self.prior.ctrl(self.sim.time, self.sim.qpos, self.command, gait)
 
     def _observe(self, perceive: bool = True) -> dict[str, np.ndarray]:
         ground = self._base_ground()
@@ -258,7 +259,8 @@ class LocomotionEnv(VecEnv):
             self.privileged_obs[ids] = self.privileged.observe(self.sim, ids)
 
     def _obs_width(self) -> int:
-        return 3 + 3 + 2 + 3 * self.num_actions + (0 if self.prior is None else 2)
+        """Width of the proprioceptive policy observation (`WalkTask.observe`)."""
+        return 3 + 3 + 2 + 2 * self.sim.model.nu + self.num_actions + (0 if self.prior is None else 2)
 
     def _base_ground(self) -> np.ndarray:
         if not self.has_terrain:

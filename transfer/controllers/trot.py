@@ -155,8 +155,10 @@ class TrotController:
             self._foot0[:, 2] = -gait.stance_height_m
         logger.debug("trot %s, legs %s", gait, self.legs)
 
-    def foot_targets(self, time_s: np.ndarray, qpos: np.ndarray, stride_scale: np.ndarray | None = None) -> np.ndarray:
-        """Foot-centre targets in the hip frames [m], (nenv, n, 3); stride_scale (nenv,) scales L."""
+    def foot_targets(self, time_s: np.ndarray, qpos: np.ndarray, stride_scale: np.ndarray | None = None,
+                     lift_scale: np.ndarray | None = None) -> np.ndarray:
+        """Foot-centre targets in the hip frames [m], (nenv, n, 3); stride_scale and lift_scale (nenv,)
+        scale L and the swing height."""
         g = self.gait
         assert g.step_length_m is not None and g.period_s is not None and g.step_height_m is not None
         w, x, y, z = np.moveaxis(qpos[:, self._quat_adr : self._quat_adr + 4], -1, 0)
@@ -176,6 +178,8 @@ class TrotController:
         s_swing = (phase - g.duty) / (1.0 - g.duty)
         fore = np.where(stance, 0.5 - s_stance, -0.5 * np.cos(np.pi * s_swing)) * stride
         lift = np.where(stance, 0.0, g.step_height_m * np.sin(np.pi * s_swing))
+        if lift_scale is not None:
+            lift = lift * np.asarray(lift_scale)[:, None]
         # hip height error in the world from roll and pitch: third row of R(quat)
         r20, r21 = 2 * (x * z - w * y), 2 * (y * z + w * x)
         r22 = 1 - 2 * (x * x + y * y)
@@ -187,12 +191,12 @@ class TrotController:
         return targets
 
     def __call__(self, time_s: np.ndarray, qpos: np.ndarray, qvel: np.ndarray,
-                 stride_scale: np.ndarray | None = None) -> np.ndarray:
+                 stride_scale: np.ndarray | None = None, lift_scale: np.ndarray | None = None) -> np.ndarray:
         """(nenv,), (nenv, nq), (nenv, nv) -> (nenv, nu) joint position set-points [rad].
 
         time_s is the time since the gait started [s] (a scalar broadcasts); qvel is
         read only by speed feedback (`TrotGait.speed_gain`); stride_scale (nenv,) scales
-        each environment's stride (0: trot in place).
+        each environment's stride (0: trot in place), lift_scale (nenv,) its swing height.
         """
         qpos = np.asarray(qpos, dtype=float)
         if qpos.ndim != 2:
@@ -209,7 +213,7 @@ class TrotController:
         if feedback_on and g.speed_gain > 0:
             feedback = np.clip(1.0 + g.speed_gain * (1.0 - v / self.walk_speed_m_s), 0.0, 2.0)
             stride_scale = feedback if stride_scale is None else feedback * np.asarray(stride_scale)
-        targets = self.foot_targets(time_s, qpos, stride_scale)
+        targets = self.foot_targets(time_s, qpos, stride_scale, lift_scale)
         if feedback_on and g.placement_gain > 0:
             assert g.step_length_m is not None and g.period_s is not None
             ramp = np.clip(time_s / g.ramp_s, 0.0, 1.0) if g.ramp_s > 0 else np.ones_like(time_s)

@@ -10,6 +10,12 @@ stride scaled by the commanded speed and its heading feedback off, since the com
 sets the yaw rate) proposes set-points, and the policy adds joint offsets. The policy
 sees the gait phase. The generator makes learning fast on two cores; the policy does
 the balancing, speed tracking and terrain adaptation. `prior: none` trains from scratch.
+
+With gait actions (`WalkTask.gait_actions`, for obstacles the 2.5 cm lift cannot clear)
+the policy also sets, every step, the swing height and the stride (`gait(a)`: two
+actions in [-1, 1] after clipping, mapped linearly from the prior's own size at 0 to
+`MAX_LIFT` of the leg's reach above the stance foot and 0-2 strides), as PMTG's policy
+modulates its generator.
 """
 
 from __future__ import annotations
@@ -20,6 +26,11 @@ from dataclasses import dataclass
 import numpy as np
 
 from transfer.controllers.trot import TrotController, TrotGait
+
+MAX_LIFT = 0.65
+"""The highest swing the gait actions ask for, as a fraction of the stance foot's depth below the hip:
+within the knee's range (LittleDog: 8.0 cm of its 12.4 cm stance depth, the knee at -2.55 of its
+-2.6 rad limit; 0.7 would pass it)."""
 
 
 @dataclass(frozen=True)
@@ -35,9 +46,35 @@ class TrotPrior:
         assert g.step_length_m is not None and g.period_s is not None
         return TrotPrior(trot, 0.65 * g.step_length_m / (g.duty * g.period_s))
 
-    def ctrl(self, time_s: np.ndarray, qpos: np.ndarray, command: np.ndarray) -> np.ndarray:
+    def ctrl(self, time_s: np.ndarray, qpos: np.ndarray, command: np.ndarray,
+             gait: np.ndarray | None = None) -> np.ndarray:
+        """Set-points of the trot at the commanded speed; gait (n, 2) actions modulate lift and stride."""
         scale = np.clip(command[:, 0] / self.nominal_speed_m_s, 0.0, 2.0)
-        return self.trot(time_s, qpos, np.zeros(0), stride_scale=scale)
+        lift = None
+        if gait is not None:
+            lift, stride = self.gait(gait)
+            scale = np.clip(scale * stride, 0.0, 2.0)
+        return self.trot(time_s, qpos, np.zeros(0), stride_scale=scale, lift_scale=lift)
+
+    def gait(self, actions: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(lift factor, stride factor), (n,) each, of gait actions (n, 2) clipped to [-1, 1].
+
+        0 keeps the prior's gait; +1 lifts the swing foot to `MAX_LIFT` of the room between
+        the stance foot and the hip (LittleDog: 2.5 -> 8.0 cm) and doubles the stride, -1
+        shuffles (no lift) with no stride.
+        """
+        a = np.clip(actions, -1.0, 1.0)
+        top = self.max_lift_factor
+        lift = np.where(a[:, 0] >= 0, 1.0 + a[:, 0] * (top - 1.0), 1.0 + a[:, 0])
+        return lift, 1.0 + a[:, 1]
+
+    @property
+    def max_lift_factor(self) -> float:
+        """The largest swing height over the prior's, `MAX_LIFT` of the stance foot's depth below the hip."""
+        g = self.trot.gait
+        assert g.step_height_m is not None
+        depth = float(-self.trot._foot0[:, 2].min())
+        return max(1.0, MAX_LIFT * depth / g.step_height_m)
 
     def phase_obs(self, time_s: np.ndarray) -> np.ndarray:
         phase = 2 * np.pi * np.asarray(time_s) / self.trot.period_s

@@ -9,7 +9,9 @@ is the one fall rule of every episode (`transfer.episodes.fallen`).
 
 Action: joint set-point offsets, ctrl = prior + action_scale · clip(a, ±clip), where the
 prior is the trot generator's set-points (`gait_prior: trot`, `transfer.tasks.gait_prior`)
-or the nominal pose (`gait_prior: none`).
+or the nominal pose (`gait_prior: none`). With `gait_actions`, two more actions set the
+prior's swing height and stride each step (`TrotPrior.gait`), so the policy can step
+over obstacles the prior's lift would stub.
 
 Observation `policy` (the deployable one, proprioception only), per environment:
   base angular velocity in the base frame (3) [rad/s] · gravity direction in the base
@@ -52,6 +54,9 @@ import numpy as np
 from robots.graph import NOMINAL_KEY, BodyGraph
 from transfer.spatial import rotate_inverse, yaw
 
+GAIT_ACTIONS = 2
+"""Actions after the joint offsets with `gait_actions`: swing height and stride (`TrotPrior.gait`)."""
+
 
 @dataclass(frozen=True)
 class WalkRewards:
@@ -86,6 +91,7 @@ class WalkTask:
     heading_gain: float = 0.0  # >0: the yaw command is a heading, tracked at this rate [1/s]
     command_heading_rad: tuple[float, float] = (-0.5, 0.5)  # target headings (heading_gain > 0) [rad]
     height_scan: bool = False  # the policy also sees the terrain around the base (transfer.height_scan)
+    gait_actions: bool = False  # two more actions set the trot prior's swing height and stride (gait_prior)
     rewards: WalkRewards = field(default_factory=WalkRewards)
 
     def __post_init__(self) -> None:
@@ -97,6 +103,18 @@ class WalkTask:
             from robots.errors import UserError
 
             raise UserError(f"task.heading_gain={self.heading_gain:g} must be >= 0 (0: yaw-rate commands)")
+        if self.gait_actions and self.gait_prior != "trot":
+            from robots.errors import UserError
+
+            raise UserError("task.gait_actions=true modulates the trot prior: it needs task.gait_prior=trot")
+
+    def num_actions(self, nu: int) -> int:
+        """Actions of the policy for nu actuators: a set-point offset each, and the gait's two."""
+        return nu + (GAIT_ACTIONS if self.gait_actions else 0)
+
+    def split_actions(self, actions: np.ndarray, nu: int) -> tuple[np.ndarray, np.ndarray | None]:
+        """(joint offsets (n, nu), gait actions (n, 2) or None) of clipped actions."""
+        return actions[:, :nu], (actions[:, nu:] if self.gait_actions else None)
 
     def scaled(self, scale) -> WalkTask:
         """The task for a robot of `transfer.scale.RobotScale` scale (LittleDog: itself): speeds, their

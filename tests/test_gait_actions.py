@@ -1,0 +1,62 @@
+"""Gait actions: the policy sets the trot prior's swing height and stride, within the leg's reach."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import torch
+
+from policies.export import observation_layout
+from robots.errors import UserError
+from robots.graph import load_robot
+from robots.legs import leg_fk, leg_ik
+from transfer.env import LocomotionEnv
+from transfer.tasks.gait_prior import TrotPrior
+from transfer.tasks.walk import WalkTask
+
+
+@pytest.fixture(scope="module")
+def prior():
+    graph = load_robot("littledog")
+    return TrotPrior.build(graph, graph.compile())
+
+
+def test_zero_keeps_the_prior_and_the_ends_reach_the_knee_limit_and_a_shuffle(prior):
+    lift, stride = prior.gait(np.array([[0.0, 0.0], [1.0, 1.0], [-1.0, -1.0], [5.0, -5.0]]))
+    np.testing.assert_allclose(lift, [1.0, prior.max_lift_factor, 0.0, prior.max_lift_factor])
+    np.testing.assert_allclose(stride, [1.0, 2.0, 0.0, 0.0])
+    # LittleDog's highest swing is 8 cm, and its knee can bend that far
+    top = prior.max_lift_factor * prior.trot.gait.step_height_m
+    assert top == pytest.approx(0.08, abs=0.002)
+    legs = prior.trot.legs
+    foot = prior.trot._foot0.copy()
+    foot[:, 2] += top
+    q = leg_ik(foot[None], legs)[0]
+    np.testing.assert_allclose(leg_fk(q, legs), foot, atol=1e-9)
+    model = load_robot("littledog").compile()
+    knee = model.jnt_range[model.joint(legs.joints[0][2]).id]
+    assert knee[0] <= q[0, 2] <= knee[1]
+
+
+def test_the_swing_foot_rises_by_the_lift_factor(prior):
+    qpos = np.repeat(load_robot("littledog").compile().key("nominal").qpos[None], 3, axis=0)
+    t = np.full(3, 10.0 + 0.75 * prior.trot.period_s)  # the ramp done; mid-swing for half the legs
+    cmd = np.tile([0.1, 0.0], (3, 1))
+    heights = [prior.trot.foot_targets(t, qpos, None, lift)[..., 2] for lift in (None, np.full(3, 2.0), np.zeros(3))]
+    base, double, none = heights
+    swing = np.abs(base - none) > 1e-6
+    assert swing.any() and not swing.all()
+    np.testing.assert_allclose((double - none)[swing], 2 * (base - none)[swing])
+    assert np.allclose(prior.ctrl(t, qpos, cmd, np.zeros((3, 2))), prior.ctrl(t, qpos, cmd))
+
+
+def test_the_env_takes_two_more_actions_and_its_observation_matches_the_export_layout():
+    graph = load_robot("littledog")
+    env = LocomotionEnv(graph, WalkTask(gait_actions=True, height_scan=True), 2, seed=0, nthread=1)
+    nu = env.sim.model.nu
+    assert env.num_actions == nu + 2
+    obs, *_ = env.step(torch.zeros(2, env.num_actions))
+    layout = observation_layout(nu, env.num_actions, phase=True, scan_points=env.scan.size)
+    assert layout[-1]["stop"] == obs["policy"].shape[1] == env._obs_width() + env.scan.size
+    with pytest.raises(UserError, match="gait_prior=trot"):
+        WalkTask(gait_actions=True, gait_prior="none")
