@@ -134,7 +134,7 @@ def test_the_perceptive_preset_turns_on_the_scan_and_the_perception_dr_and_yield
 
     with initialize_config_dir(config_dir=str(CONFIG_DIR), version_base=None):
         cfg = compose("train", overrides=["preset=perceptive", "time_budget_s=60"], return_hydra_config=True)
-    assert cfg.task.height_scan and cfg.hydra.runtime.choices.dr == "perceptive"
+    assert cfg.task.height_scan and cfg.task.gait_actions and cfg.hydra.runtime.choices.dr == "perceptive"
     assert cfg.time_budget_s == 60 and cfg.max_iterations == 100000
     dr = build_dr(cfg.dr)
     assert dr.perception() is not None and dr.terrain() is not None

@@ -1,5 +1,6 @@
 # @package _global_
-# s2r train preset=perceptive: a policy that sees the terrain (task.height_scan), trained
+# s2r train preset=perceptive: a policy that sees the terrain (task.height_scan) and sets its
+# swing height and stride (task.gait_actions), trained
 # under wide DR with the perception errors (dr=perceptive) over the terrain curriculum,
 # for up to 60 minutes on 2 cores. Resumable (resume=true run_dir=...); three seeds:
 #   s2r train -m preset=perceptive seed=0,1,2
@@ -9,5 +10,6 @@ defaults:
 
 task:
   height_scan: true
+  gait_actions: true   # swing height and stride from the policy: the prior's 2.5 cm lift stubs 6 cm steps
 time_budget_s: 3600
 max_iterations: 100000
