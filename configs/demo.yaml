@@ -20,7 +20,7 @@ sysid_windows: 16    # windows of 0.5 s the identification fits (s2r sysid's def
 adapt_iterations: 200           # RMA teacher (adapt=rma) iterations when training
 adapt_student_iterations: 150   # its adaptation module (phase 2)
 residual: true       # fit and score a residual on target logs (about 2 minutes)
-train_overrides: [num_envs=256, eval_every=20, eval_episodes=10]
+train_overrides: [num_envs=256, eval_every=20, eval_episodes=10, torch_update_threads=null]   # the shipped checkpoints' settings
 nthread: null
 set: null            # ad-hoc Params on the robot everywhere: the tour, the trainings (pinned after their DR's draws) and on
                      # top of the held-out members (set= wins); the sysid and residual demos keep their own targets

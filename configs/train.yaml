@@ -25,7 +25,7 @@ set: null                  # ad-hoc Params pinned in every env after the DR's dr
 seed: 0
 nthread: null
 torch_threads: 1          # 1: torch's OpenMP threads would spin against the physics threads
-torch_update_threads: null # threads of the PPO update, while the physics is idle; null: torch_threads
+torch_update_threads: 2    # threads of the PPO update, while the physics is idle (1.6x faster on 2 cores); null: torch_threads
 dr_name: ${hydra:runtime.choices.dr}
 run_dir: outputs/train/${now:%Y-%m-%d_%H-%M-%S}_${pid:}
 

@@ -60,3 +60,4 @@ def test_the_env_takes_two_more_actions_and_its_observation_matches_the_export_l
     assert layout[-1]["stop"] == obs["policy"].shape[1] == env._obs_width() + env.scan.size
     with pytest.raises(UserError, match="gait_prior=trot"):
         WalkTask(gait_actions=True, gait_prior="none")
+
