@@ -27,6 +27,7 @@ import logging
 import zipfile
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 import mujoco
 import numpy as np
@@ -51,7 +52,7 @@ class PolicyController:
     task: WalkTask
     command: tuple[float, float] = (0.10, 0.0)  # (vx [m/s], yaw rate [rad/s] or, task.heading_gain > 0, heading [rad])
     history_len: int = 0  # > 0: feed the `history` group too
-    map_error: tuple[float, float, float, float] | None = None  # a perceptive policy's map, displaced
+    map_error: Any = None  # a perceptive policy's map, displaced: (4,) or (num_envs, 4) (dx, dy, dz, dyaw)
     _last: np.ndarray | None = field(default=None, init=False)
     _history: np.ndarray | None = field(default=None, init=False)
     last_obs: TensorDict | None = field(default=None, init=False)

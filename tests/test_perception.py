@@ -138,3 +138,32 @@ def test_the_perceptive_preset_turns_on_the_scan_and_the_perception_dr_and_yield
     assert cfg.time_budget_s == 60 and cfg.max_iterations == 100000
     dr = build_dr(cfg.dr)
     assert dr.perception() is not None and dr.terrain() is not None
+
+
+def test_a_target_says_how_wrong_each_members_map_is_and_eval_hands_it_to_the_policy():
+    from transfer.evaluate import evaluate
+    from transfer.targets import Target
+
+    target = Target.from_config({
+        "name": "mapped", "robot": "littledog", "duration_s": 0.1, "map_error": [0.0, 0.0, 0.01, 0.0],
+        "members": {"shifted": {"terrain": {"kind": "rocks", "height_cm": 6.4, "seed": 1000},
+                                "map_error": [0.03, -0.02, 0.0, 0.05]},
+                    "lifted": {"terrain": {"kind": "rocks", "height_cm": 6.4, "seed": 1001}}},
+    })
+    assert [m.map_error for m in target.members] == [(0.03, -0.02, 0.0, 0.05), (0.0, 0.0, 0.01, 0.0)]
+    graph, made = load_robot("littledog"), []
+
+    def actor(obs):
+        return torch.zeros(len(obs["policy"]), 14)
+
+    actor.eval = lambda: None
+
+    def factory(g, model):
+        made.append(PolicyController(g, model, actor, WalkTask(height_scan=True, gait_actions=True)))
+        return made[-1]
+
+    rows = evaluate(graph, target, factory, "perceptive", episodes=2, seed=0, nthread=1)
+    assert len(rows) == 4
+    np.testing.assert_array_equal(made[0].map_error, [[0.03, -0.02, 0.0, 0.05]] * 2 + [[0.0, 0.0, 0.01, 0.0]] * 2)
+    with pytest.raises(UserError, match=r"map_error: .*\[dx, dy, dz, dyaw\]"):
+        Target.from_config({"name": "bad", "members": {"m": {"map_error": [0.1, 0.2]}}})

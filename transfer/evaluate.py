@@ -60,6 +60,10 @@ def evaluate(
         sim = Sim(variant, len(models), terrain=boards, models=models, nthread=nthread, seed=seed * 1000 + ks[0],
                   reset_hooks=[perturb_initial_state(target.perturbation)])
         controller = make_controller(variant, sim.model)
+        errors = [target.members[k].map_error for k in ks]
+        if any(e is not None for e in errors) and hasattr(controller, "map_error"):
+            # a perceptive policy reads each member's map as the target displaces it
+            controller.map_error = np.repeat([e or (0.0, 0.0, 0.0, 0.0) for e in errors], episodes, axis=0)
         ep = run_episode(sim, controller, target.duration_s)
         ground = sim.ground_height(ep.base_pos[..., 0], ep.base_pos[..., 1])
         for j, k in enumerate(ks):

@@ -25,6 +25,7 @@ Config (all keys checked; a typo is a one-line error):
     perturbation: {xy_m: 0.02, yaw_rad: 0.1, joint_rad: 0.05}
     set: {body/trunk/mass: '*1.15', terrain/friction: 0.7}
     actuators: {kind: dcmotor}  # optional
+    map_error: [0.02, 0.0, 0.0, 0.0]  # optional: how wrong a perceptive policy's map is (dx, dy, dz [m], dyaw [rad])
     members:
       rocks_6.4: {terrain: {kind: rocks, height_cm: 6.4, seed: 1001}}
       flat_heavy: {set: {body/trunk/mass: '*1.4'}}
@@ -47,8 +48,8 @@ from transfer.parameter_set import ParameterSet, overlay
 from transfer.terrain import TerrainSpec
 
 _TARGET_KEYS = ("name", "robot", "duration_s", "success_distance_m", "command_speed_cm_s",
-                "perturbation", "set", "actuators", "members", "description", "board_size_m")
-_MEMBER_KEYS = ("terrain", "set", "actuators", "description")
+                "perturbation", "set", "actuators", "members", "description", "board_size_m", "map_error")
+_MEMBER_KEYS = ("terrain", "set", "actuators", "description", "map_error")
 _TERRAIN_KEYS = ("kind", "height_cm", "seed", "size_m", "resolution_m", "scale")
 _PERTURBATION_KEYS = ("xy_m", "yaw_rad", "joint_rad", "slide_m")
 
@@ -63,6 +64,18 @@ class Perturbation:
     slide_m: float = 0.0  # slide joints [m]
 
 
+def _map_error(raw: Any, where: str) -> tuple[float, float, float, float] | None:
+    if raw is None:
+        return None
+    try:
+        values = tuple(float(v) for v in raw)
+    except (TypeError, ValueError):
+        values = ()
+    if len(values) != 4:
+        raise UserError(f"{where}: {raw!r}; give [dx, dy, dz, dyaw] in m and rad, e.g. [0.02, 0, 0, 0]")
+    return values  # type: ignore[return-value]
+
+
 @dataclass(frozen=True)
 class Member:
     """One held-out condition: a board, Param values, and actuator overrides."""
@@ -71,6 +84,8 @@ class Member:
     terrain: TerrainSpec | None
     values: dict[str, Any]
     actuators: dict[str, Any]
+    map_error: tuple[float, float, float, float] | None = None
+    """The registration error of a perceptive policy's map on this member (dx, dy, dz [m], dyaw [rad])."""
 
     @property
     def pset(self) -> ParameterSet:
@@ -134,6 +149,7 @@ class Target:
                 terrain=_terrain(m.get("terrain"), f"{where}: member {name}: terrain", size),
                 values={**shared_set, **dict(m.get("set") or {})},
                 actuators={**shared_act, **dict(m.get("actuators") or {})},
+                map_error=_map_error(m.get("map_error", raw.get("map_error")), f"{where}: member {name}: map_error"),
             ))
         pert = dict(raw.get("perturbation") or {})
         check_keys(pert, _PERTURBATION_KEYS, f"{where}: perturbation")
