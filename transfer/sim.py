@@ -38,7 +38,7 @@ from mujoco.batch import Batch
 from robots.graph import NOMINAL_KEY, BodyGraph
 from robots.params import Param, resolve
 from transfer.parameter_set import ParameterSet
-from transfer.terrain import compile_world
+from transfer.terrain import compile_world, triangle_height
 
 log = logging.getLogger(__name__)
 
@@ -241,16 +241,13 @@ class Sim:
         """Ground height [m] under world points (..., n) of each environment."""
         from transfer.terrain import height_at
 
-        out = np.zeros(np.broadcast_shapes(np.shape(x), np.shape(y)))
-        stack = self._board_stack
-        if stack is not None:  # boards of one size: one vectorized lookup for all envs
-            heights, board_of, envs, spec = stack
-            xe, ye = np.broadcast_to(x, out.shape)[..., envs], np.broadcast_to(y, out.shape)[..., envs]
-            out[..., envs] = _height_on_stack(heights, board_of, spec, xe, ye)
-            return out
+        shape = np.broadcast_shapes(np.shape(x), np.shape(y))
+        if self._flat_boards is not None:  # (..., n) -> rows (n, points) -> back
+            rows = [np.moveaxis(np.broadcast_to(v, shape), -1, 0).reshape(self.num_envs, -1) for v in (x, y)]
+            return np.moveaxis(self.ground_height_rows(*rows).reshape(shape[-1:] + shape[:-1]), 0, -1)
+        out = np.zeros(shape)
         for board, (ids, h) in self._board_groups.items():
-            out[..., ids] = height_at(h, board, np.broadcast_to(x, out.shape)[..., ids],
-                                      np.broadcast_to(y, out.shape)[..., ids])
+            out[..., ids] = height_at(h, board, np.broadcast_to(x, shape)[..., ids], np.broadcast_to(y, shape)[..., ids])
         return out
 
     def ground_height_rows(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
@@ -272,14 +269,8 @@ class Sim:
         fv = np.clip(v - r, 0.0, 1.0)
         idx = (r * ncol + c).astype(np.intp)
         idx += start[:, None]
-        h00 = heights.take(idx)
-        h01 = heights.take(idx + 1)
-        h10 = heights.take(idx + ncol)
-        h11 = heights.take(idx + (ncol + 1))
-        # cells split along the (r, c)-(r+1, c+1) diagonal, as `transfer.terrain.height_at`
-        lower = h00 + fu * (h01 - h00) + fv * (h11 - h01)
-        upper = h00 + fv * (h10 - h00) + fu * (h11 - h10)
-        return np.where(fu >= fv, lower, upper)
+        corners = heights.take(idx), heights.take(idx + 1), heights.take(idx + ncol), heights.take(idx + (ncol + 1))
+        return triangle_height(*corners, fu, fv)
 
     @functools.cached_property
     def _flat_boards(self):
@@ -312,19 +303,6 @@ class Sim:
                 groups.setdefault(board, []).append(env)
         return {b: (np.array(ids), generate(b)) for b, ids in groups.items()}
 
-    @functools.cached_property
-    def _board_stack(self):
-        """(heights (nboards, R, C), board index per env, env ids, a board) if all boards share a grid."""
-        groups = self._board_groups
-        if len(groups) < 2 or len({(b.size_m, b.resolution_m) for b in groups}) != 1:
-            return None
-        boards = list(groups)
-        envs = np.concatenate([groups[b][0] for b in boards])
-        board_of = np.concatenate([np.full(len(groups[b][0]), i) for i, b in enumerate(boards)])
-        order = np.argsort(envs)
-        heights = np.stack([groups[b][1] for b in boards])
-        return heights, board_of[order], envs[order], boards[0]
-
     def nominal_base_pos(self, body: str) -> np.ndarray:
         """World position of body in the nominal keyframe, (3,)."""
         import mujoco as mj
@@ -352,19 +330,3 @@ class Sim:
         # every environment owns a copy, so its Params can differ from its neighbours'
         self._models = [m.__copy__() for m in models]
         self.batch.set_models(self._models)
-
-
-def _height_on_stack(heights: np.ndarray, board_of: np.ndarray, spec, x: np.ndarray, y: np.ndarray) -> np.ndarray:
-    """`transfer.terrain.height_at` for many boards of one grid: env e reads board_of[e]."""
-    _, nrow, ncol = heights.shape
-    length, width = spec.size_m
-    u = (x + length / 2) * ((ncol - 1) / length)
-    v = (y + width / 2) * ((nrow - 1) / width)
-    c = np.clip(np.floor(u), 0, ncol - 2).astype(int)
-    r = np.clip(np.floor(v), 0, nrow - 2).astype(int)
-    fu, fv = np.clip(u - c, 0.0, 1.0), np.clip(v - r, 0.0, 1.0)
-    b = np.broadcast_to(board_of, c.shape)
-    h00, h01, h10, h11 = heights[b, r, c], heights[b, r, c + 1], heights[b, r + 1, c], heights[b, r + 1, c + 1]
-    lower = h00 + fu * (h01 - h00) + fv * (h11 - h01)
-    upper = h00 + fv * (h10 - h00) + fu * (h11 - h10)
-    return np.where(fu >= fv, lower, upper)

@@ -309,8 +309,16 @@ def height_at(
     c = np.clip(np.floor(u), 0, ncol - 2).astype(int)
     r = np.clip(np.floor(v), 0, nrow - 2).astype(int)
     fu, fv = np.clip(u - c, 0.0, 1.0), np.clip(v - r, 0.0, 1.0)
-    h00, h01, h10, h11 = heights[r, c], heights[r, c + 1], heights[r + 1, c], heights[r + 1, c + 1]
-    # Cells split along the (r, c)-(r+1, c+1) diagonal; plane through each triangle's corners.
+    return triangle_height(heights[r, c], heights[r, c + 1], heights[r + 1, c], heights[r + 1, c + 1], fu, fv)
+
+
+def triangle_height(h00, h01, h10, h11, fu: np.ndarray, fv: np.ndarray) -> np.ndarray:
+    """Height inside a heightfield cell as MuJoCo collides with it, from its corners and (fu, fv) in [0, 1].
+
+    h00 is the corner at (row r, column c), h01 at (r, c + 1), h10 at (r + 1, c); fu runs
+    along the columns (x), fv along the rows (y). The cell is split along the
+    (r, c)-(r+1, c+1) diagonal into two triangles; each is a plane through its corners.
+    """
     lower = h00 + fu * (h01 - h00) + fv * (h11 - h01)
     upper = h00 + fv * (h10 - h00) + fu * (h11 - h10)
     return np.where(fu >= fv, lower, upper)
