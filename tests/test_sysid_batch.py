@@ -1,7 +1,9 @@
 """The batched window residual (sysid.methods.batch, Replay.residual_fn) against mujoco.sysid's own.
 
 Every number the fits see must be the one mujoco.sysid's build_residual_fn computes
-(`Replay.mjs_residual_fn`), bit for bit: on the arm (a delay, no contacts) and on
+(`Replay.mjs_residual_fn`), bit for bit and in the same memory order (BLAS rounds a
+product of C- and F-ordered operands differently, and the fits multiply residuals and
+Jacobians): on the arm (a delay, no contacts) and on
 LittleDog standing (contacts, the free joint's quaternion), at the logged states and
 after the states moved and got their projections (`shooting.recentre`), with the
 smooth-delay surrogate, for one point and for columns. The batched `recentre` is
@@ -56,8 +58,17 @@ def _same_as_mujoco_sysid(replay: Replay, numbers: dict, free: list[str]) -> Non
         assert np.array_equal(left, pdict.as_vector()) and np.array_equal(left, cols[:, -1] if x.ndim > 1 else x)
         assert len(ours) == len(theirs) == len(replay.windows)
         for a, b in zip(ours, theirs):
-            assert a.shape == b.shape
+            assert a.shape == b.shape and a.strides == b.strides  # memory order too (module docstring)
             np.testing.assert_array_equal(a, b)
+    jac = replay.jacobian(pdict, cols[:, 0])
+    replay.residual_fn = replay.mjs_residual_fn  # the instance's residual through mujoco.sysid
+    try:
+        want = replay.jacobian(pdict, cols[:, 0])
+    finally:
+        del replay.residual_fn
+    assert jac.strides == want.strides
+    np.testing.assert_array_equal(jac, want)
+    np.testing.assert_array_equal(jac.T @ jac, want.T @ want)
 
 
 @pytest.mark.parametrize("which", ["arm_problem", "dog_problem"])
@@ -68,11 +79,15 @@ def test_batched_residual_is_mujoco_sysids_to_the_bit(which, request):
     numbers = {fp.address: fp.start for fp in problem.params}
     free = [a for a in truth if not a.endswith("/delay")]
     _same_as_mujoco_sysid(replay, numbers, free)  # logged states, no projection
+    pdict = replay.parameters(numbers, [])  # nothing free: x is empty, one column
+    np.testing.assert_array_equal(replay.residual(pdict), np.concatenate(replay.mjs_residual_fn(pdict.as_vector(), pdict)[0]))
     shooting.recentre(replay, numbers, move=True)  # states moved, projected, weighted
     assert all(b is not None for b in replay.basis) and any(np.any(p != 0) for p in replay.prior)
     replay.weight[0] = 0.5
     replay.rebuild()
-    _same_as_mujoco_sysid(replay, numbers, free)
+    hits = replay.cache_hits
+    _same_as_mujoco_sysid(replay, numbers, free)  # the same states: the errors come from the cache
+    assert replay.cache_hits > hits
     replay.smooth_delay = True
     _same_as_mujoco_sysid(replay, numbers, free)
 
@@ -115,6 +130,25 @@ def test_cached_columns_are_reused_until_the_states_change(arm_problem):
     assert replay.cache_hits == 6
     w = replay.windows[0].rows * 2 * arm_problem.model.nv
     assert np.all(moved[:w] != first[:w]) and np.array_equal(moved[w:], first[w:])
+
+
+def test_the_cache_is_keyed_by_the_numbers_the_model_is_built_from(arm_problem):
+    """A scaled value one ulp off that writes the same number into the model is the same column."""
+    replay = Replay(arm_problem, nthread=1)
+    numbers = {fp.address: fp.start for fp in arm_problem.params}
+    fp = arm_problem.param("actuator/.*/kp")  # scale 20: neighbouring values can write the same kp
+    pdict = replay.parameters(numbers, [fp.address])
+    # a value whose upper neighbour writes the same kp (x * scale rounds alike)
+    x = next(np.array([v]) for v in 1.7 + 1e-3 * np.arange(100) if np.nextafter(v, 2.0) * fp.scale == v * fp.scale)
+    same = [np.nextafter(x, 2.0)]
+    other = [v for v in (x * (1 + 1e-12),) if v[0] * fp.scale != x[0] * fp.scale]
+    assert same[0] != x and other, (x, fp.scale)
+    first = replay.residual(pdict, x)
+    np.testing.assert_array_equal(replay.residual(pdict, same[0]), first)
+    assert replay.cache_hits == 1
+    np.testing.assert_array_equal(np.concatenate(replay.mjs_residual_fn(same[0], pdict)[0]), first)
+    replay.residual(pdict, other[0])
+    assert replay.cache_hits == 1
 
 
 def _recentre_one_window_at_a_time(replay: Replay, numbers: dict, step=shooting.STEP, inner=shooting.INNER):

@@ -7,7 +7,7 @@ MuJoCo's actuator delay reads the control history with a zero-order hold, so eve
 delay in ((k - 1) dt, k dt] acts as exactly k physics steps (dt = timestep), and the
 residual is a staircase in the delay: no gradient for a least-squares solver. So the
 delay is found by evaluating the window residual at k = 0 .. K steps (K: the history
-buffer), all candidates in one batched rollout per window, the other Params held at
+buffer), all candidates of all windows in one batch of rollouts, the other Params held at
 their current values; the model is given (k - 1/2) dt, which is k steps without
 rounding ambiguity. The estimate is k* dt.
 
@@ -72,23 +72,24 @@ def profile(replay: Replay, numbers: dict[str, float], address: str,
         now = steps_of(numbers[address], dt)
         steps = steps[np.abs(steps - now) <= around]
     coarse = np.array([model_delay(int(k), dt) for k in steps])
-    ssr, rows = _ssr(replay, numbers, address, coarse, jac)
+    basis = np.linalg.qr(jac)[0] if jac is not None and jac.size else None
+    ssr, rows = _ssr(replay, numbers, address, coarse, basis)
     k = int(steps[np.argmin(ssr)])
     edges = np.array([e for e in (k * dt, (k - 1) * dt) if 0 < e <= fp.upper + 1e-12])
     delays = np.concatenate([coarse, edges])
     if len(edges):
-        ssr = np.concatenate([ssr, _ssr(replay, numbers, address, edges, jac)[0]])
+        ssr = np.concatenate([ssr, _ssr(replay, numbers, address, edges, basis)[0]])
     return {"delay": delays, "steps": np.array([steps_of(d, dt) for d in delays]), "ssr": ssr, "rows": np.array(rows)}
 
 
 def _ssr(replay: Replay, numbers: dict[str, float], address: str, delays: np.ndarray,
-         jac: np.ndarray | None) -> tuple[np.ndarray, int]:
+         basis: np.ndarray | None) -> tuple[np.ndarray, int]:
+    """(SSR of each delay, residual rows), with the span of basis (orthonormal, N x p) projected out."""
     fp = replay.problem.param(address)
     pdict = replay.parameters(numbers, free=[address])
     r = replay.residual(pdict, delays[None, :] / fp.scale)
-    if jac is not None and jac.size:
-        q = np.linalg.qr(jac)[0]
-        r = r - q @ (q.T @ r)
+    if basis is not None:
+        r = r - basis @ (basis.T @ r)
     return np.sum(r**2, axis=0), r.shape[0]
 
 

@@ -22,7 +22,7 @@ the model cannot follow; the trajectory fit alternates it with fitting the Param
 Taking the step before the Params are roughly right lets the states absorb the model's
 error (4-8 noise stds of correction in a probe, and damping at its bound), so the first
 round only projects. Cost: 2 nv + 1 rollouts of each window per call for S_w, and
-5 per chord step, all candidates of a window in one `mujoco.rollout` call.
+5 per chord step, the rollouts of all windows in one batch (`sysid.methods.batch`).
 """
 
 from __future__ import annotations
@@ -31,9 +31,7 @@ from collections.abc import Mapping
 
 import mujoco
 import numpy as np
-from mujoco import rollout
 
-from sysid import data
 from sysid.methods.replay import Replay
 
 STEP = 0.5
@@ -88,50 +86,56 @@ def recentre(replay: Replay, numbers: Mapping[str, float], step: float = STEP, m
     Then each window's weight: 1, or (c / rms)^2 for a window whose marginal
     residual rms exceeds c = ROBUST times the median (a Cauchy-like window weight), so
     that windows the model cannot follow (a slip the nuisance step cannot undo) do not
-    pull the Params.
+    pull the Params. The windows are independent: every window's sensitivity rollouts go
+    in one batch (`sysid.methods.batch`), and each chord step's trials of the windows still
+    stepping in another.
 
     Returns:
         rms of the residual before, of the state corrections (noise units), and the
         number of down-weighted windows.
     """
-    problem = replay.problem
     model = replay.build_model(replay.parameters(numbers, []))
     n = 2 * model.nv
-    datas = [mujoco.MjData(model) for _ in range(replay.nthread)]
+    nwin = len(replay.windows)
     eye = np.eye(n)
-    before, marginal = [], []
-    for i, w in enumerate(replay.windows):
-        ep = problem.episodes[w.episode]
-        base = replay.states[i]
-        ctrl = data.physics_ctrl(ep, w, problem.substeps)[:-1][None]
-        _, qpos, qvel = data.measured(ep, w)
-        meas = np.hstack([qpos, qvel])
 
-        def errors(starts, ctrl=ctrl, meas=meas, w=w):
-            states, _ = rollout.rollout(model, datas, np.asarray(starts), ctrl, persistent_pool=True)
-            return np.array([replay.weighted_error(replay.predicted_rows(s, w.rows), meas) for s in states])
+    def errors(starts: list[np.ndarray], which: list[int]) -> list[np.ndarray]:
+        return replay.errors([model] * len(starts), np.array(starts), np.array(which, dtype=int))
 
-        rows = errors([base] + [perturb(model, base, step * eye[k] * replay.sigma) for k in range(n)])
-        r0, prior = rows[0], replay.prior[i]
-        sens = (rows[1:] - r0).T / step  # (L, n): r(d + dd) ~ r0 + sens dd
-        design = np.vstack([sens, eye])
-        r_now = r0
-        for _ in range(inner if move else 0):
-            # a chord step: the sensitivities of the first linearization, the residual of now
-            now, prior = replay.states[i], replay.prior[i]
-            steps = _damped_steps(sens, r_now, prior)
-            trials = [perturb(model, now, dd * replay.sigma) for dd in steps]
-            r_try = errors(trials)
-            costs = [r @ r + (prior + dd) @ (prior + dd) for dd, r in zip(steps, r_try)]
+    # every window's sensitivity rollouts in one batch: its state, then each direction
+    starts = [s for base in replay.states for s in [base] + [perturb(model, base, step * eye[k] * replay.sigma)
+                                                            for k in range(n)]]
+    flat = errors(starts, [i for i in range(nwin) for _ in range(n + 1)])
+    rows = [np.array(flat[i * (n + 1) : (i + 1) * (n + 1)]) for i in range(nwin)]
+    r0 = [r[0] for r in rows]
+    sens = [(r[1:] - r[0]).T / step for r in rows]  # (L, n): r(d + dd) ~ r0 + sens dd
+    r_now = list(r0)
+    stepping = list(range(nwin)) if move else []
+    for _ in range(inner):
+        # a chord step: the sensitivities of the first linearization, the residual of now
+        if not stepping:
+            break
+        steps = {i: _damped_steps(sens[i], r_now[i], replay.prior[i]) for i in stepping}
+        trials = {i: [perturb(model, replay.states[i], dd * replay.sigma) for dd in steps[i]] for i in stepping}
+        r_try = errors([t for i in stepping for t in trials[i]], [i for i in stepping for _ in trials[i]])
+        still, at = [], 0
+        for i in stepping:
+            prior, mine = replay.prior[i], r_try[at : at + len(trials[i])]
+            at += len(trials[i])
+            costs = [r @ r + (prior + dd) @ (prior + dd) for dd, r in zip(steps[i], mine)]
             k = int(np.argmin(costs))
-            if costs[k] >= (1.0 - 1e-4) * (r_now @ r_now + prior @ prior):
-                break
-            replay.states[i], replay.prior[i], r_now = trials[k], prior + steps[k], r_try[k]
-        basis = np.linalg.qr(design)[0]
+            if costs[k] >= (1.0 - 1e-4) * (r_now[i] @ r_now[i] + prior @ prior):
+                continue
+            replay.states[i], replay.prior[i], r_now[i] = trials[i][k], prior + steps[i][k], mine[k]
+            still.append(i)
+        stepping = still
+    before, marginal = [], []
+    for i in range(nwin):
+        basis = np.linalg.qr(np.vstack([sens[i], eye]))[0]
         replay.basis[i] = basis
-        b = np.concatenate([r_now, replay.prior[i]])
+        b = np.concatenate([r_now[i], replay.prior[i]])
         marginal.append(float(np.sqrt(np.mean((b - basis @ (basis.T @ b)) ** 2))))
-        before.append(np.mean(r0**2))
+        before.append(np.mean(r0[i] ** 2))
     marginal_ = np.asarray(marginal)
     c = ROBUST * float(np.median(marginal_))
     replay.weight = list(np.where(marginal_ > c, (c / marginal_) ** 2, 1.0))
