@@ -18,6 +18,9 @@ eval_episodes: 20
 eval_duration_s: 20.0
 walk_command: [0.10, 0.0]  # (vx [m/s], yaw rate [rad/s]) of the nominal evaluation
 walk_success_rate: 0.9     # time_to_walk_s: first time nominal success reaches this
+heldout_target: null       # a target (littledog_b) checked every heldout_every chunks: measured, never used to pick best.pt
+heldout_every: 10
+heldout_episodes: 2        # per member of the held-out target
 history_len: 0             # >0 adds the `history` observation group (adaptation)
 residual: null             # residual.pt of s2r residual fit: train in MuJoCo + the gated residual
 resume: false              # continue from the latest checkpoint in run_dir

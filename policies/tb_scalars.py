@@ -9,8 +9,8 @@ iteration, the index its own scalars of the chunk's last iteration and its `mode
 carry: the history row's `iteration` (iterations completed) less one. rsl_rl's writer
 convention `<tag>/time` (step: training wall time [s], rounded down) is kept for
 `TIME_TAGS`, so success is also plotted against the time it took; every event also
-carries its wall-clock time. Held-out targets are never evaluated during training (they
-must not choose the checkpoint), so there are no held-out scalars here.
+carries its wall-clock time. A run with periodic held-out checks (`policies.heldout_check`)
+also gets their pooled success; they are measurements and never choose the checkpoint.
 
 Writing consumes no random numbers and changes nothing the training reads: rsl_rl's
 `OnPolicyRunner.learn` opens a new `SummaryWriter` on the run directory at every call
@@ -32,6 +32,7 @@ CHUNK_TAGS = {
     "curriculum_level": "s2r/curriculum/level",
     "curriculum_factor": "s2r/curriculum/factor",
     "train_no_fall": "s2r/curriculum/train_no_fall",
+    "heldout_success": "s2r/heldout_success",
 }
 """History row key -> tag. Success and the chunk's training no-fall rate are in [0, 1]; speed [cm/s];
 training wall time [s] (across resumes); the curriculum's level and width factor are those after the

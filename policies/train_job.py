@@ -16,6 +16,7 @@ from omegaconf import DictConfig
 
 from policies.checkpoints import completed_iterations, load_checkpoint
 from policies.controller import latest_checkpoint
+from policies.heldout_check import HeldoutCheck
 from policies.training import (
     TrainBudget,
     WalkCheck,
@@ -72,8 +73,12 @@ def _residual(cfg: DictConfig) -> tuple:
     return (residual_hook(cfg.residual),)
 
 
-def train_run(cfg: DictConfig, out: Path) -> dict:
-    """Train as configured (a composed `train` config) into out; the results dict."""
+def train_run(cfg: DictConfig, out: Path, heldout_target=None) -> dict:
+    """Train as configured (a composed `train` config) into out; the results dict.
+
+    heldout_target (a `transfer.targets.Target`, composed by the app from `heldout_target`)
+    is checked every `heldout_every` chunks (`policies.heldout_check`).
+    """
     if cfg.get("adapt") is not None:
         from policies.adapt_train import train_adaptive
 
@@ -91,6 +96,10 @@ def train_run(cfg: DictConfig, out: Path) -> dict:
         load_checkpoint(runner, ckpt)
         log.info(f"resumed from {ckpt.name} at iteration {completed_iterations(runner)}")
     budget = TrainBudget(cfg.max_iterations, cfg.time_budget_s, cfg.eval_every, cfg.max_diverged_fraction)
-    result = train(runner, env, graph, env.task, out, budget, walk_check(cfg, graph), seed)
+    heldout = None
+    if heldout_target is not None:
+        heldout_target.check_robot(graph.name)
+        heldout = HeldoutCheck(heldout_target, cfg.heldout_every, cfg.heldout_episodes)
+    result = train(runner, env, graph, env.task, out, budget, walk_check(cfg, graph), seed, heldout)
     return {"robot": graph.name, "dr": cfg.dr_name, "set": read_set(env.sim, parameter_set(cfg)), **result}
 

@@ -21,6 +21,12 @@ the randomized episode lengths), and the env restarts under the widened DR when 
 width factor changes (new boards when the terrain's difficulty does). The history rows
 carry `curriculum_factor` and `train_no_fall`. A resumed run starts the curriculum anew.
 
+With a DR's per-environment terrain curriculum (`transfer.dr.TerrainLevels`), each row
+carries `terrain_levels`: per class and row, the episodes that ended there in the chunk
+and the share promoted, and how many environments hold each row. With a `HeldoutCheck`
+(`policies.heldout_check`), every `every`-th chunk also evaluates the policy on the
+held-out target (`heldout`, `heldout_success`); that is a measurement only.
+
 Checkpoints are written atomically and loaded without unpickling code, and a resumed
 run continues its own history (`policies.checkpoints`).
 """
@@ -152,7 +158,8 @@ def make_runner(env, tcfg: dict, out: Path, robot: str, dr: str, task_cfg: dict)
     return runner
 
 
-def train(runner, env, graph, task, out: Path, budget: TrainBudget, walk: WalkCheck, seed: int) -> dict:
+def train(runner, env, graph, task, out: Path, budget: TrainBudget, walk: WalkCheck, seed: int,
+          heldout=None) -> dict:
     """Learn until the budget (or walking, if asked); progress and final nominal evaluation.
 
     A resumed runner (completed iterations > 0) continues the run's `TrainState`: its best
@@ -170,6 +177,7 @@ def train(runner, env, graph, task, out: Path, budget: TrainBudget, walk: WalkCh
     t0 = time.perf_counter()
     wall0 = state.wall_time_s
     steps_per_it = runner.cfg["num_steps_per_env"] * env.num_envs
+    chunks = 0
     while completed_iterations(runner) - start_it < budget.max_iterations:
         chunk = min(budget.eval_every, budget.max_iterations - (completed_iterations(runner) - start_it))
         tc = time.perf_counter()
@@ -191,6 +199,14 @@ def train(runner, env, graph, task, out: Path, budget: TrainBudget, walk: WalkCh
                "train_episodes": ended, "train_diverged": diverged, **ev}
         if curriculum is not None:
             row.update(curriculum.step())
+        chunks += 1
+        levels = env.level_report() if hasattr(env, "level_report") else None
+        if levels is not None:
+            row["terrain_levels"] = levels
+        if heldout is not None and heldout.due(chunks):
+            row["heldout"] = heldout.run(graph, actor, task, seed)
+            row["heldout_success"] = row["heldout"]["success_rate"]
+            runner.alg.train_mode()
         state.history.append(row)
         walking = ev["success_rate"] >= walk.success_rate
         if ev["success_rate"] >= state.best_success:  # ties go to the later, longer-trained policy
@@ -208,6 +224,10 @@ def train(runner, env, graph, task, out: Path, budget: TrainBudget, walk: WalkCh
         cur = "" if curriculum is None else (f"  no-fall {row['train_no_fall']:4.0%}  "
                                              f"curriculum {row['curriculum_factor']:.2f}")
         div = f"  diverged {diverged}/{ended}" if diverged else ""
+        if levels is not None:
+            cur += "  " + env.levels.summary(levels)
+        if "heldout" in row:
+            cur += f"  held-out {row['heldout']['target']} {row['heldout_success']:4.0%}"
         log.info(f"it {it:5d}  {row['steps_per_s']:7.0f} steps/s  reward {rew:7.2f}  nominal success "
               f"{ev['success_rate']:4.0%}  speed {ev['speed_cm_s']:5.2f} cm/s{cur}{div}  elapsed {wall - wall0:5.0f} s  "
               f"ETA {max(0.0, (wall - wall0) / max(done, 1e-9) - (wall - wall0)):5.0f} s")

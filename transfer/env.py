@@ -35,6 +35,13 @@ restarts every environment under another DR (a curriculum step of `policies.trai
 `episodes_ended` and `episodes_diverged` (episodes MuJoCo had to reset) for training's
 divergence check.
 
+With a DR's `TerrainLevels` (`transfer.dr.terrain_levels`) every environment walks a board
+of its class and row; when its episode ends it is promoted or demoted on the forward
+distance it walked against its board's length and its commands' distance, and moves to
+a board of its new row (`Sim.set_boards`); an episode that crosses its board (10 cm
+before the far edge) ends as a time-out. `level_report()` gives the success per class
+and row since the last call.
+
 rsl_rl's runner never calls reset(): finished environments are reset inside step().
 Time-outs are in `extras["time_outs"]`, episode statistics (reward terms, tracking
 error, falls) in `extras["log"]`; with `final_obs=True` (off-policy learners: SAC) the
@@ -80,8 +87,16 @@ class LocomotionEnv(VecEnv):
         hooks = (*(dr.reset_hooks() if dr is not None else ()), *self._extra_resets)
         steps = dr.step_hooks() if dr is not None else ()
         steps = (*steps, *self._extra_steps)
+        levels = dr.terrain_levels() if dr is not None else None
+        self.levels = None if levels is None else levels.state(self.num_envs, self.rng)
+        if self.levels is not None:
+            self._pool = levels.boards()
+            terrain = [self._pool[i] for i in self.levels.board_ids()]
         self.sim = Sim(graph, self.num_envs, terrain=terrain, nthread=nthread, seed=seed,
                        reset_hooks=hooks, step_hooks=steps)
+        if self.levels is not None:
+            self.sim.add_boards(self._pool)
+            self._cross_m = self._pool[0].cross_distance_m
         self.has_terrain = terrain is not None
         self.noise = dr.observation_noise() if dr is not None else None
         self.perception = dr.perception() if dr is not None else None
@@ -99,6 +114,8 @@ class LocomotionEnv(VecEnv):
         nfeet = len(self.layout.foot_geoms)
         self.air_time = np.zeros((self.num_envs, nfeet))
         self.in_contact = np.ones((self.num_envs, nfeet), bool)
+        self._start_x = np.zeros(self.num_envs)  # base x at the episode's start
+        self._commanded_m = np.zeros(self.num_envs)  # ∫ commanded forward speed dt this episode
         self._priv_params = dr.marginals(self.sim.model) if dr is not None else {}
         self._priv_nominal = {k: t.param for k, t in self._priv_params.items()}
         width = sum(self.sim.param(a).nominal(self.sim.model).size for a in self._priv_nominal.values())
@@ -125,6 +142,8 @@ class LocomotionEnv(VecEnv):
         """
         self.dr = dr
         hooks, steps = (*dr.reset_hooks(), *self._extra_resets), (*dr.step_hooks(), *self._extra_steps)
+        if terrain is not None and self.levels is not None:
+            raise ValueError("LocomotionEnv.set_dr: boards come from the TerrainLevels curriculum; pass terrain=None")
         if terrain is not None:
             self.sim = Sim(self.graph, self.num_envs, terrain=terrain, nthread=self._nthread,
                            seed=int(self.rng.integers(2**31)), reset_hooks=hooks, step_hooks=steps)
@@ -171,6 +190,9 @@ class LocomotionEnv(VecEnv):
         reward, terms = self.task.reward(p, self.layout, self.task.policy_command(self.command, p.yaw), self.action,
                                          self.last_action, self._force, touchdown_air, fell)
         time_out = self._ep_len >= self.max_episode_length
+        self._commanded_m += self.command[:, 0] * self.dt
+        if self.levels is not None:  # crossing the board ends the episode: nothing is left to walk
+            time_out |= self._walked() >= self._cross_m
         done = fell | time_out
         for k, v in terms.items():
             self._episode_sums.setdefault(k, np.zeros(self.num_envs))[:] += v
@@ -184,6 +206,11 @@ class LocomotionEnv(VecEnv):
             self.episodes_fell += int(fell[ids].sum())
             self.episodes_ended += len(ids)
             self.episodes_diverged += int(self.sim.diverged[ids].sum())
+            if self.levels is not None:
+                extras["log"]["/terrain/crossed_rate"] = float((self._walked()[ids] >= self._cross_m).mean())
+                moved = self.levels.update(ids, self._walked()[ids], self._commanded_m[ids], self.rng)
+                self.sim.set_boards(moved, [self._pool[i] for i in self.levels.board_ids(moved)])
+                extras["log"]["/terrain/mean_level"] = float(self.levels.level.mean())
             self._reset_envs(ids)
         resample = (self._ep_len % self.resample_steps == 0) & ~done
         if resample.any():
@@ -196,7 +223,14 @@ class LocomotionEnv(VecEnv):
         return (self._tensordict(self._obs), torch.as_tensor(reward, dtype=torch.float32),
                 torch.as_tensor(done, dtype=torch.long), extras)
 
+    def level_report(self) -> dict | None:
+        """Success per class and row of the terrain curriculum since the last call (`LevelState.report`), or None."""
+        return None if self.levels is None else self.levels.report()
+
     # --- internals ------------------------------------------------------------------
+    def _walked(self) -> np.ndarray:
+        """(n,) forward (+x) distance of each base since its episode started [m]."""
+        return self.sim.qpos[:, self.layout.base_qpos] - self._start_x
     def _base_ctrl(self, gait: np.ndarray | None = None) -> np.ndarray:
         if self.prior is None:
             return self.layout.nominal_ctrl
@@ -241,6 +275,8 @@ class LocomotionEnv(VecEnv):
 
     def _reset_envs(self, ids: np.ndarray) -> None:
         self.sim.reset(ids)
+        self._start_x[ids] = self.sim.qpos[ids, self.layout.base_qpos]
+        self._commanded_m[ids] = 0.0
         self._ep_len[ids] = 0
         self.action[ids] = 0.0
         self.last_action[ids] = 0.0

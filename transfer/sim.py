@@ -16,8 +16,10 @@ training; `read_set(sim, pset)` reads its Params back, for results.
 Per-environment terrain: give `terrain` a list of TerrainSpecs (one per environment);
 each distinct board compiles once and the batch runs each environment on its board's
 model (`Batch.set_models`). Expanded fields are unavailable then, so Params are written
-into per-environment model copies instead (same API, slower writes; meant for
-evaluation over boards, not for DR on the hot path).
+into per-environment model copies instead (same API, slower writes). `set_boards(ids,
+boards)` moves environments to other boards (a terrain curriculum): a copy of the
+board's compiled model each, written by the next `reset`'s hooks; `add_boards` compiles
+boards ahead, so that the ground lookup's table is built once.
 
 Divergence: MuJoCo resets a simulation whose state goes bad (NaN, huge velocity) and
 counts a warning; `step` returns nothing but `diverged` holds the mask of environments
@@ -111,6 +113,8 @@ class Sim:
         nthread = usable_cores() if nthread is None else nthread
         self.batch = Batch(self.model, self.num_envs, nthread)
         self._models: list[mujoco.MjModel] | None = None
+        self._compiled: dict = {}  # board -> its compiled model (`set_boards`)
+        self._heightmaps: dict = {}  # board -> its heights (`generate`), for the ground lookups
         if models is not None:
             self._use_models(list(models))
         elif boards is not None:
@@ -206,6 +210,43 @@ class Sim:
             ids = np.flatnonzero(self.diverged)
             log.warning("simulation diverged in %d env(s) (first: %d); MuJoCo reset them", len(ids), ids[0])
 
+    def add_boards(self, boards: Sequence) -> None:
+        """Compile boards (TerrainSpecs) for later `set_boards`, and add them to the ground lookup."""
+        if self._models is None:
+            raise ValueError("Sim.add_boards: this Sim has one model for all environments; build it with "
+                             "terrain=[...] (a board per environment) to change boards")
+        new = [b for b in dict.fromkeys(boards) if b not in self._compiled]
+        for board in new:
+            self._compiled[board] = compile_world(self.graph, board)
+        if new:
+            self._invalidate_boards()
+
+    def set_boards(self, ids: np.ndarray, boards: Sequence) -> None:
+        """Run environments ids on boards (one TerrainSpec each) from their next `reset` on.
+
+        Each gets a fresh copy of its board's compiled model; the reset hooks write its
+        Params, as they do on every reset.
+        """
+        ids = np.asarray(ids, dtype=np.int64)
+        if len(ids) != len(boards):
+            raise ValueError(f"Sim.set_boards: {len(ids)} ids for {len(boards)} boards")
+        self.add_boards(boards)
+        assert self._models is not None
+        for env, board in zip(ids, boards):
+            self._models[env] = self._compiled[board].__copy__()
+            self.terrains[env] = board
+        self.batch.set_models(self._models)
+        flat = self.__dict__.get("_flat_boards")
+        if flat is not None and all(b in flat[6] for b in boards):  # the table has them: move the starts
+            flat[1][ids] = [flat[6][b] for b in boards]
+            self.__dict__.pop("_board_groups", None)
+        else:
+            self._invalidate_boards()
+
+    def _invalidate_boards(self) -> None:
+        for name in ("_flat_boards", "_board_groups"):
+            self.__dict__.pop(name, None)
+
     def raw_twin(self) -> Batch:
         """A bare `mujoco.batch.Batch` simulating every environment's model as this Sim does
         (its per-environment Params and boards), in this Sim's current state: the same
@@ -260,7 +301,7 @@ class Sim:
         flat = self._flat_boards
         if flat is None:
             return self.ground_height(x.T, y.T).T
-        heights, start, ncol, nrow, (half_x, half_y), (sx, sy) = flat
+        heights, start, ncol, nrow, (half_x, half_y), (sx, sy), _ = flat
         u = (x + half_x) * sx
         v = (y + half_y) * sy
         c = np.clip(np.floor(u), 0, ncol - 2)
@@ -274,19 +315,32 @@ class Sim:
 
     @functools.cached_property
     def _flat_boards(self):
-        """(flat heights, start index per env, ncol, nrow, half sizes, cells per m) if the boards share a grid."""
+        """(flat heights, start index per env, ncol, nrow, half sizes, cells per m, {board: start}) if the
+        boards in use and those added (`add_boards`) share a grid."""
         groups = self._board_groups
-        if not groups or len({(b.size_m, b.resolution_m) for b in groups}) != 1:
+        boards = list(dict.fromkeys([*groups, *(b for b in self._compiled if b.kind != "flat")]))
+        if not boards or len({(b.size_m, b.resolution_m) for b in boards}) != 1:
             return None
-        boards = list(groups)
-        nrow, ncol = groups[boards[0]][1].shape
+        maps = [self._heightmap(b) for b in boards]
+        nrow, ncol = maps[0].shape
         length, width = boards[0].size_m
         # float32, as MuJoCo stores a heightfield: half the memory traffic of a scan of 512 boards
-        heights = np.concatenate([*(groups[b][1].ravel() for b in boards), np.zeros(nrow * ncol)]).astype(np.float32)
+        heights = np.concatenate([*(m.ravel() for m in maps), np.zeros(nrow * ncol)]).astype(np.float32)
+        offsets = {b: i * nrow * ncol for i, b in enumerate(boards)}
+        for b in self._compiled:  # plane boards read the zero board at the end
+            offsets.setdefault(b, len(boards) * nrow * ncol)
         start = np.full(self.num_envs, len(boards) * nrow * ncol, dtype=np.intp)  # the zero board: the plane
-        for i, b in enumerate(boards):
-            start[groups[b][0]] = i * nrow * ncol
-        return heights, start, ncol, nrow, (length / 2, width / 2), ((ncol - 1) / length, (nrow - 1) / width)
+        for b, (ids, _) in groups.items():
+            start[ids] = offsets[b]
+        return (heights, start, ncol, nrow, (length / 2, width / 2), ((ncol - 1) / length, (nrow - 1) / width),
+                offsets)
+
+    def _heightmap(self, board) -> np.ndarray:
+        from transfer.terrain import generate
+
+        if board not in self._heightmaps:
+            self._heightmaps[board] = generate(board)
+        return self._heightmaps[board]
 
     @functools.cached_property
     def _scratch(self) -> mujoco.MjData:
@@ -295,13 +349,11 @@ class Sim:
     @functools.cached_property
     def _board_groups(self) -> dict:
         """board -> (env ids on it, its heightmap), for non-flat boards."""
-        from transfer.terrain import generate
-
         groups: dict = {}
         for env, board in enumerate(self.terrains):
             if board is not None and board.kind != "flat":
                 groups.setdefault(board, []).append(env)
-        return {b: (np.array(ids), generate(b)) for b, ids in groups.items()}
+        return {b: (np.array(ids), self._heightmap(b)) for b, ids in groups.items()}
 
     def nominal_base_pos(self, body: str) -> np.ndarray:
         """World position of body in the nominal keyframe, (3,)."""
@@ -318,11 +370,10 @@ class Sim:
     def _use_boards(self, boards: list) -> None:
         if len(boards) != self.num_envs:
             raise ValueError(f"terrain list has {len(boards)} boards for {self.num_envs} environments")
-        compiled: dict = {}
         for board in boards:
-            if board not in compiled:
-                compiled[board] = compile_world(self.graph, board)
-        self._use_models([compiled[b] for b in boards])
+            if board not in self._compiled:
+                self._compiled[board] = compile_world(self.graph, board)
+        self._use_models([self._compiled[b] for b in boards])
 
     def _use_models(self, models: list[mujoco.MjModel]) -> None:
         if len(models) != self.num_envs:

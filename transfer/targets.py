@@ -105,8 +105,7 @@ class Member:
             return default_m
         if self.terrain is None:
             return 1.5
-        # from the start to 10 cm (× the board's scale) before the far edge: every obstacle crossed
-        return self.terrain.size_m[0] / 2 - 0.1 * self.terrain.scale - self.terrain.start_x
+        return self.terrain.cross_distance_m
 
     def robot_variant(self, graph: BodyGraph) -> BodyGraph:
         """graph, with this member's actuator overrides applied to every actuator."""

@@ -112,6 +112,11 @@ class TerrainSpec:
         return -self.size_m[0] / 2 + FLAT_LENGTH_M * self.scale
 
     @property
+    def cross_distance_m(self) -> float:
+        """Forward progress from the start to 10 cm (× scale) before the far edge: every obstacle crossed [m]."""
+        return self.size_m[0] / 2 - 0.1 * self.scale - self.start_x
+
+    @property
     def shape(self) -> tuple[int, int]:
         """(nrow, ncol) of the heightmap: rows along y, columns along x."""
         width, length = self.size_m[1], self.size_m[0]

@@ -1,9 +1,29 @@
 # Wide DR plus the errors of a perceived height map (transfer/dr/perception.py), for
-# policies that see the terrain (task.height_scan=true). LittleDog's units; other robots'
-# lengths scale by their leg. Every entry is reachable: dr.map_offset.xy_m=0.04, dr.scan_latency=null.
+# policies that see the terrain (task.height_scan=true), over the anchors' per-environment
+# terrain curriculum (transfer/dr/terrain_levels.py) instead of wide's boards. LittleDog's
+# units; other robots' lengths scale by their leg. Every entry is reachable:
+# dr.map_offset.xy_m=0.04, dr.scan_latency=null, dr.terrain_levels.levels=8.
 defaults:
   - wide
   - _self_
+
+terrain: null          # the boards come from terrain_levels
+curriculum: null       # the levels are the curriculum; the Param ranges are wide from the start
+terrain_levels:
+  # every class in 10 rows from 1 to 12 cm, 2 training ("A") boards per row; an
+  # environment keeps its class, is promoted past half its board, demoted under half
+  # of its commanded distance, and a board crossed ends its episode. 2.5 x 2 m boards
+  # (1.5 m of obstacles): a 20 s episode at 10 cm/s reaches the far edge.
+  _target_: transfer.dr.TerrainLevels
+  classes: [rough, slope, steps, stairs, gap, barrier, logs, rocks]
+  heights_cm: [1.0, 12.0]
+  levels: 10
+  seeds: [0, 99]
+  boards_per_level: 2
+  size_m: [2.5, 2.0]
+  max_start_level: 2
+  promote_fraction: 0.5
+  demote_fraction: 0.5
 
 scan_noise:            # per point and step: legged_gym's +-0.1 m for ANYmal, at LittleDog's leg
   _target_: transfer.dr.ScanNoise

@@ -1,7 +1,8 @@
 # @package _global_
 # s2r train preset=perceptive: a policy that sees the terrain (task.height_scan) and sets its
 # swing height and stride (task.gait_actions), trained
-# under wide DR with the perception errors (dr=perceptive) over the terrain curriculum,
+# under wide DR with the perception errors (dr=perceptive) over the per-environment terrain
+# curriculum (levels per board class), with periodic held-out checks,
 # for up to 60 minutes on 2 cores. Resumable (resume=true run_dir=...); three seeds:
 #   s2r train -m preset=perceptive seed=0,1,2
 # The blind control is the same run with task.height_scan=false.
@@ -9,7 +10,9 @@ defaults:
   - override /dr: perceptive
 
 task:
+  episode_s: 20.0      # long enough to cross a curriculum board at the walking command
   height_scan: true
   gait_actions: true   # swing height and stride from the policy: the prior's 2.5 cm lift stubs 6 cm steps
 time_budget_s: 3600
+heldout_target: ${oc.select:robot.heldout_target,null}   # littledog_b on LittleDog, every heldout_every chunks
 max_iterations: 100000

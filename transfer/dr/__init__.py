@@ -18,6 +18,8 @@ compound; `Push` adds a step hook. Modules, one concept each:
 - `perception`: `ScanNoise`, `MapOffset`, `ScanLatency`, `ScanDropout`: errors of the
   height scan a perceptive policy sees (`Perception` applies them in the env);
 - `boards`: `TerrainTerm`, a board per environment, drawn when the Sim is built;
+- `terrain_levels`: `TerrainLevels`, the anchors' per-environment terrain curriculum
+  (rows of rising difficulty, promotion and demotion per episode), and its `LevelState`;
 - `curriculum`: `Curriculum`, `CurriculumState`, `widen`;
 - `build`: `build_dr` (config -> `DR`) and its one-line config errors.
 
@@ -31,6 +33,7 @@ from transfer.dr.disturbances import GravityTilt, ObservationNoise, Push
 from transfer.dr.inertia import InertiaTerm
 from transfer.dr.param_terms import ParamTerm
 from transfer.dr.perception import MapOffset, Perception, ScanDropout, ScanLatency, ScanNoise
+from transfer.dr.terrain_levels import LevelState, TerrainLevels
 
 __all__ = [
     "DR",
@@ -38,6 +41,7 @@ __all__ = [
     "CurriculumState",
     "GravityTilt",
     "InertiaTerm",
+    "LevelState",
     "MapOffset",
     "ObservationNoise",
     "ParamTerm",
@@ -46,6 +50,7 @@ __all__ = [
     "ScanDropout",
     "ScanLatency",
     "ScanNoise",
+    "TerrainLevels",
     "TerrainTerm",
     "build_dr",
     "widen",

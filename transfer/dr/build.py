@@ -19,7 +19,8 @@ silently win). At most one entry may be a `Curriculum`; it is `DR.curriculum`.
 
 A term is a reset hook `(sim, ids, rng) -> None` (callable), and may have a step hook
 `step(sim, rng)`, a `check(model)` and `marginals(model) -> {address: ParamTerm}`; the
-observation noise, the perception terms and the terrain term are neither hook, see their modules.
+observation noise, the perception terms and the terrain terms (`TerrainTerm`, the per-environment
+curriculum `TerrainLevels`; at most one of them) are neither hook, see their modules.
 """
 
 from __future__ import annotations
@@ -43,9 +44,10 @@ from transfer.dr.curriculum import Curriculum, widen
 from transfer.dr.disturbances import ObservationNoise
 from transfer.dr.param_terms import ParamTerm
 from transfer.dr.perception import Perception
+from transfer.dr.terrain_levels import TerrainLevels
 
 TERMS = ("ParamTerm", "InertiaTerm", "Push", "GravityTilt", "ObservationNoise", "ScanNoise", "MapOffset",
-         "ScanLatency", "ScanDropout", "TerrainTerm", "Curriculum")
+         "ScanLatency", "ScanDropout", "TerrainTerm", "TerrainLevels", "Curriculum")
 """Term classes of `transfer.dr`, named in `_target_: transfer.dr.<name>`."""
 
 
@@ -87,6 +89,10 @@ class DR:
 
     def terrain(self) -> TerrainTerm | None:
         return next((t for t in self.terms.values() if isinstance(t, TerrainTerm)), None)
+
+    def terrain_levels(self) -> TerrainLevels | None:
+        """The per-environment terrain curriculum (`transfer.dr.terrain_levels`), or None."""
+        return next((t for t in self.terms.values() if isinstance(t, TerrainLevels)), None)
 
     def widened(self, factor: float, only: Sequence[str] | None = None) -> DR:
         """Every term (or those named in only) widened by factor (`transfer.dr.curriculum.widen`)."""
@@ -140,6 +146,10 @@ def build_dr(cfg_dr: DictConfig | Mapping[str, Any] | None, model: mujoco.MjMode
             curriculum = term
         else:
             terms[name] = term
+    boards = [k for k, t in terms.items() if isinstance(t, (TerrainTerm, TerrainLevels))]
+    if len(boards) > 1:
+        raise UserError(f"dr.{boards[1]}: a second terrain entry beside dr.{boards[0]}; keep one "
+                        f"(drop the other with dr.{boards[0]}=null)")
     dr = DR(terms, curriculum)
     if scale is not None:
         dr = dr.scaled(scale)
