@@ -17,7 +17,8 @@ episode. `last_obs` is what the actor saw last. A perceptive policy (`task.heigh
 reads the terrain from the simulator it runs on: `transfer.episodes.run_episode` hands it
 the Sim (`attach`), and it scans the boards there (`transfer.height_scan`), through a
 map displaced by `map_error` (dx, dy, dz [m], dyaw [rad]) if one is given: a target's
-registration error.
+registration error; with `scan_latency_steps` > 0 it sees the scan of that many control
+steps ago (an episode starts from its first scan, as in training's `ScanLatency`).
 """
 
 from __future__ import annotations
@@ -53,6 +54,8 @@ class PolicyController:
     command: tuple[float, float] = (0.10, 0.0)  # (vx [m/s], yaw rate [rad/s] or, task.heading_gain > 0, heading [rad])
     history_len: int = 0  # > 0: feed the `history` group too
     map_error: Any = None  # a perceptive policy's map, displaced: (4,) or (num_envs, 4) (dx, dy, dz, dyaw)
+    scan_latency_steps: int = 0  # a perceptive policy sees the scan of this many control steps ago
+    _scans: list | None = field(default=None, init=False)
     _last: np.ndarray | None = field(default=None, init=False)
     _history: np.ndarray | None = field(default=None, init=False)
     last_obs: TensorDict | None = field(default=None, init=False)
@@ -75,17 +78,25 @@ class PolicyController:
         assert self.scan is not None
         b = self.layout.base_qpos
         error = None if self.map_error is None else np.broadcast_to(np.asarray(self.map_error, float), (len(qpos), 4))
-        return self.scan.observe(self._sim, qpos[:, b : b + 3], yaw, error)
+        now = self.scan.observe(self._sim, qpos[:, b : b + 3], yaw, error)
+        if not self.scan_latency_steps:
+            return now
+        if self._scans is None or len(self._scans[0]) != len(now):
+            self._scans = [now] * (self.scan_latency_steps + 1)
+        self._scans = [*self._scans[1:], now]
+        return self._scans[0]
 
     def reset(self) -> None:
         self._last = None
         self._history = None
+        self._scans = None
 
     def __call__(self, time_s: np.ndarray, qpos: np.ndarray, qvel: np.ndarray) -> np.ndarray:
         n = len(qpos)
         if self._last is None or len(self._last) != n or np.all(np.asarray(time_s) <= self.model.opt.timestep * 2):
             self._last = np.zeros((n, self.task.num_actions(self.model.nu)))
             self._history = None
+            self._scans = None
         cmd = np.broadcast_to(np.asarray(self.command, float), (n, 2))
         t = np.broadcast_to(np.asarray(time_s, float), (n,))
         phase = None if self.prior is None else self.prior.phase_obs(t)

@@ -168,3 +168,44 @@ def test_a_target_says_how_wrong_each_members_map_is_and_eval_hands_it_to_the_po
     np.testing.assert_array_equal(made[0].map_error, [[0.03, -0.02, 0.0, 0.05]] * 2 + [[0.0, 0.0, 0.01, 0.0]] * 2)
     with pytest.raises(UserError, match=r"map_error: .*\[dx, dy, dz, dyaw\]"):
         Target.from_config({"name": "bad", "members": {"m": {"map_error": [0.1, 0.2]}}})
+
+
+def test_a_deployed_perceptive_policy_sees_the_scan_of_its_latency_ago():
+    boards = [TerrainSpec("steps", 8.0, seed=2)] * 2
+    env = _perceptive_env(None, boards)
+    scans = []
+
+    def actor(obs):
+        scans.append(obs["policy"][:, -env.scan.size:].clone())
+        return torch.zeros(len(obs["policy"]), env.num_actions)
+
+    actor.eval = lambda: None
+    delayed = PolicyController(env.graph, env.sim.model, actor, env.task, scan_latency_steps=2)
+    delayed.attach(env.sim)
+    b = env.layout.base_qpos
+    truth = []
+    for k in range(5):  # the base slides forward over the step edges: every scan differs
+        env.sim.qpos[:, b] = -0.6 + 0.3 * k
+        env.sim.batch.forward(np.arange(2))
+        truth.append(torch.as_tensor(env.scan.observe(env.sim, env.sim.qpos[:, b : b + 3], np.zeros(2)),
+                                     dtype=torch.float32))
+        delayed(env.sim.time + 1.0, env.sim.qpos, env.sim.qvel)
+    for k in range(5):  # the first two steps see the episode's first scan
+        torch.testing.assert_close(scans[k], truth[max(k - 2, 0)])
+    assert not torch.allclose(truth[2], truth[4])
+
+
+def test_robustness_conditions_displace_every_members_map_and_delay_the_scan():
+    from transfer.apps.robustness import conditions
+    from transfer.targets import Target
+
+    todo = conditions([0, 1, 4], [0, 20])
+    assert [(s, v) for s, v, _, _ in todo] == [("both", 0.0), ("map_offset", 1.0), ("map_offset", 4.0),
+                                              ("latency", 20.0)]
+    assert todo[2][2] == (0.04, 0.0, 0.0, 0.0) and todo[3][3] == pytest.approx(0.02)
+    target = Target.from_config({"name": "t", "robot": "littledog", "map_error": [0.0, 0.0, 0.01, 0.0],
+                                 "members": {"a": {}, "b": {"map_error": [0.03, 0, 0, 0]}}})
+    cond = target.with_perception(map_error=(0.02, 0.0, 0.0, 0.0), scan_latency_s=0.04)
+    assert [m.map_error for m in cond.members] == [(0.02, 0.0, 0.0, 0.0)] * 2 and cond.scan_latency_s == 0.04
+    with pytest.raises(UserError, match="scan_latency_s"):
+        Target.from_config({"name": "t", "scan_latency_s": -1})

@@ -39,6 +39,7 @@ APPS: dict[tuple[str, ...], tuple[str, str]] = {
     ("demo",): ("transfer.apps.demo", "the main job (make demo)"),
     ("eval",): ("transfer.apps.eval", "controllers and trained policies on every member of a held-out target"),
     ("train",): ("transfer.apps.train", "train a policy (PPO or SAC on rsl_rl; adapt=rma: teacher and student)"),
+    ("robustness",): ("transfer.apps.robustness", "perceptive policies' success against map offset and scan latency"),
     ("export",): ("transfer.apps.export", "a trained policy as ONNX + TorchScript with deployment metadata"),
     ("rollout",): ("transfer.apps.rollout", "record a controller or excitation under a target to MCAP"),
     ("play",): ("transfer.apps.play", "watch a policy run, a controller or a log: the viewer, or an mp4/GIF"),

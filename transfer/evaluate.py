@@ -64,6 +64,8 @@ def evaluate(
         if any(e is not None for e in errors) and hasattr(controller, "map_error"):
             # a perceptive policy reads each member's map as the target displaces it
             controller.map_error = np.repeat([e or (0.0, 0.0, 0.0, 0.0) for e in errors], episodes, axis=0)
+        if target.scan_latency_s and hasattr(controller, "scan_latency_steps"):
+            controller.scan_latency_steps = int(round(target.scan_latency_s / sim.dt))
         ep = run_episode(sim, controller, target.duration_s)
         ground = sim.ground_height(ep.base_pos[..., 0], ep.base_pos[..., 1])
         for j, k in enumerate(ks):

@@ -26,6 +26,7 @@ Config (all keys checked; a typo is a one-line error):
     set: {body/trunk/mass: '*1.15', terrain/friction: 0.7}
     actuators: {kind: dcmotor}  # optional
     map_error: [0.02, 0.0, 0.0, 0.0]  # optional: how wrong a perceptive policy's map is (dx, dy, dz [m], dyaw [rad])
+    scan_latency_s: 0.02        # optional: a perceptive policy sees the scan of this long ago (whole control steps)
     members:
       rocks_6.4: {terrain: {kind: rocks, height_cm: 6.4, seed: 1001}}
       flat_heavy: {set: {body/trunk/mass: '*1.4'}}
@@ -48,7 +49,8 @@ from transfer.parameter_set import ParameterSet, overlay
 from transfer.terrain import TerrainSpec
 
 _TARGET_KEYS = ("name", "robot", "duration_s", "success_distance_m", "command_speed_cm_s",
-                "perturbation", "set", "actuators", "members", "description", "board_size_m", "map_error")
+                "perturbation", "set", "actuators", "members", "description", "board_size_m", "map_error",
+                "scan_latency_s")
 _MEMBER_KEYS = ("terrain", "set", "actuators", "description", "map_error")
 _TERRAIN_KEYS = ("kind", "height_cm", "seed", "size_m", "resolution_m", "scale")
 _PERTURBATION_KEYS = ("xy_m", "yaw_rad", "joint_rad", "slide_m")
@@ -129,6 +131,8 @@ class Target:
     command_speed_cm_s: float = 10.0
     perturbation: Perturbation = field(default_factory=Perturbation)
     description: str = ""
+    scan_latency_s: float = 0.0
+    """A perceptive policy sees the scan of this long ago (rounded to whole control steps)."""
 
     @staticmethod
     def from_config(cfg: DictConfig | dict) -> Target:
@@ -161,7 +165,19 @@ class Target:
             command_speed_cm_s=float(raw.get("command_speed_cm_s", 10.0)),
             perturbation=Perturbation(**pert),
             description=str(raw.get("description", "")),
+            scan_latency_s=_latency(raw.get("scan_latency_s", 0.0), where),
         )
+
+    def with_perception(self, map_error=None, scan_latency_s: float | None = None) -> Target:
+        """Every member's map displaced by map_error (dx, dy, dz [m], dyaw [rad]) and/or the scan
+        delayed by scan_latency_s: a robustness condition (`s2r robustness`); None keeps the target's."""
+        out = self
+        if map_error is not None:
+            error = _map_error(list(map_error), f"target {self.name}: map_error")
+            out = dataclasses.replace(out, members=tuple(dataclasses.replace(m, map_error=error) for m in out.members))
+        if scan_latency_s is not None:
+            out = dataclasses.replace(out, scan_latency_s=_latency(scan_latency_s, f"target {self.name}"))
+        return out
 
     def with_set(self, values: Mapping[str, Any]) -> Target:
         """Every member with values (raw ParameterSet entries) applied after its own: an app's `set=`, which wins."""
@@ -216,3 +232,13 @@ def perturb_initial_state(p: Perturbation):
                 sim.qpos[ids, adr] += rng.uniform(-p.slide_m, p.slide_m, len(ids))
 
     return hook
+
+
+def _latency(value: Any, where: str) -> float:
+    try:
+        latency = float(value)
+    except (TypeError, ValueError):
+        latency = -1.0
+    if not latency >= 0:
+        raise UserError(f"{where}: scan_latency_s={value!r} must be a number of seconds >= 0")
+    return latency

@@ -107,7 +107,8 @@ RULES: dict[str, Rule] = {
     "logs": Rule("paths"),
     "peer": Rule("str", optional=True, what="null: none; gymnasium"),
     # lists
-    **dict.fromkeys(["targets", "boards", "params", "walk_command", "train_overrides"], _LIST),
+    **dict.fromkeys(["targets", "boards", "params", "walk_command", "train_overrides", "map_offsets_cm",
+                     "latencies_ms"], _LIST),
     # mappings: config groups and blocks of settings
     "set": Rule("mapping", optional=True, what="of Params: set={body/trunk/mass:3.5}"),
     **dict.fromkeys(["methods", "runs", "bounds"], Rule("mapping", optional=True)),
