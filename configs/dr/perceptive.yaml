@@ -13,7 +13,7 @@ terrain_levels:
   # every class in 10 rows from 1 to 12 cm, 2 training ("A") boards per row; an
   # environment keeps its class, is promoted past half its board, demoted under half
   # of its commanded distance, and a board crossed ends its episode. 2.5 x 2 m boards
-  # (1.5 m of obstacles): a 20 s episode at 10 cm/s reaches the far edge.
+  # (1.5 m of obstacles, as littledog_b's): a 30 s episode at 10 cm/s reaches the far edge.
   _target_: transfer.dr.TerrainLevels
   classes: [rough, slope, steps, stairs, gap, barrier, logs, rocks]
   heights_cm: [1.0, 12.0]

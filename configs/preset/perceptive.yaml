@@ -10,7 +10,7 @@ defaults:
   - override /dr: perceptive
 
 task:
-  episode_s: 20.0      # long enough to cross a curriculum board at the walking command
+  episode_s: 30.0      # the held-out episode: promotion (1.25 m) needs 4.2 cm/s, crossing (1.9 m) 6.3 cm/s
   height_scan: true
   gait_actions: true   # swing height and stride from the policy: the prior's 2.5 cm lift stubs 6 cm steps
 time_budget_s: 3600
