@@ -17,8 +17,12 @@ estimator's Gaussian over the privileged vector itself (mean μ, log standard de
 `context: latent` feeds ẑ to the head (RMA); `context: params` feeds encoder(μ), so
 the estimator is the policy's context.
 
-The student reads only `policy` and `history`: both are proprioception and past
-actions, so the deployed student needs nothing a real robot lacks. Export to ONNX or
+The student reads only `policy` and `history`: proprioception and past actions (and, for
+a perceptive policy, the current height scan in `policy`), so the deployed student needs
+nothing a real robot lacks. A history entry may be the leading part of the policy
+observation: with a height scan the env keeps only the proprioception in the history
+(the scan is the current one, not 50 of them), and each entry is normalized by those
+entries of the teacher's normalizer. Export to ONNX or
 TorchScript is not supported for these models (`as_jit`/`as_onnx` raise).
 """
 
@@ -127,11 +131,12 @@ class StudentModel(_ContextModel):
         super().__init__(obs, obs_groups, obs_set, output_dim, hidden_dims=hidden_dims, activation=activation,
                          obs_normalization=obs_normalization, distribution_cfg=distribution_cfg,
                          latent_dim=latent_dim, context_group=context_group)
-        if self.context_dim != self.history_len * self.obs_dim:
+        self.step_dim = self.context_dim // max(self.history_len, 1)
+        if self.step_dim * self.history_len != self.context_dim or not 0 < self.step_dim <= self.obs_dim:
             raise ValueError(f"StudentModel: history of width {self.context_dim} is not history_len "
-                             f"{self.history_len} x the policy observation's {self.obs_dim}")
+                             f"{self.history_len} x (at most) the policy observation's {self.obs_dim}")
         self.encoder = MLP(self.param_dim, self.latent_dim, list(encoder_dims), activation)
-        self.embed = MLP(self.obs_dim, embed_dims[-1], list(embed_dims[:-1]) or [embed_dims[-1]], activation,
+        self.embed = MLP(self.step_dim, embed_dims[-1], list(embed_dims[:-1]) or [embed_dims[-1]], activation,
                          last_activation=activation)
         layers: list[nn.Module] = []
         channels = embed_dims[-1]
@@ -155,7 +160,12 @@ class StudentModel(_ContextModel):
         """(ẑ (n, latent_dim), μ (n, P), log σ (n, P)) from the history alone."""
         h = obs[self.context_group]
         n = h.shape[0]
-        steps = self.obs_normalizer(h.reshape(n * self.history_len, self.obs_dim))
+        steps = h.reshape(n * self.history_len, self.step_dim)
+        if self.step_dim == self.obs_dim:
+            steps = self.obs_normalizer(steps)
+        else:  # the proprioceptive head of the policy observation: those entries of the normalizer
+            norm = self.obs_normalizer
+            steps = (steps - norm._mean[:, : self.step_dim]) / (norm._std[:, : self.step_dim] + norm.eps)
         e = self.embed(steps).reshape(n, self.history_len, -1).transpose(1, 2)  # (n, channels, time)
         feat = self.temporal(e)
         mu, log_std = self.param_head(feat).chunk(2, dim=-1)

@@ -101,12 +101,11 @@ class PolicyController:
         t = np.broadcast_to(np.asarray(time_s, float), (n,))
         phase = None if self.prior is None else self.prior.phase_obs(t)
         p = proprio(self.layout, qpos, qvel)
-        obs = self.task.observe(p, self._last, self.task.policy_command(cmd, p.yaw), phase)
-        if self.scan is not None:
-            obs = np.concatenate([obs, self._scan(qpos, p.yaw)], axis=1)
+        proprio_obs = self.task.observe(p, self._last, self.task.policy_command(cmd, p.yaw), phase)
+        obs = proprio_obs if self.scan is None else np.concatenate([proprio_obs, self._scan(qpos, p.yaw)], axis=1)
         groups = {"policy": torch.as_tensor(obs, dtype=torch.float32)}
-        if self.history_len:
-            new = obs[:, None]
+        if self.history_len:  # the env's history: proprioception only (the scan is the current one)
+            new = proprio_obs[:, None]
             self._history = (np.repeat(new, self.history_len, axis=1) if self._history is None
                              else np.concatenate([self._history[:, 1:], new], axis=1))
             groups["history"] = torch.as_tensor(self._history.reshape(n, -1), dtype=torch.float32)

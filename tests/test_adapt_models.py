@@ -144,3 +144,44 @@ def test_an_open_interval_opens_those_of_params_whose_errors_correlate_with_it()
     # nothing at an edge: coupling changes nothing
     lo2, hi2 = estimates.intervals(mean * 0.1, std, 1.0, signs)
     assert np.all(np.isfinite(lo2)) and np.all(np.isfinite(hi2))
+
+
+def test_with_a_height_scan_the_history_keeps_proprioception_and_the_deployed_student_sees_the_envs():
+    from policies.controller import PolicyController
+    from transfer.terrain import TerrainSpec
+
+    boards = [TerrainSpec("steps", 6.0, seed=1)] * 3
+    task = WalkTask(episode_s=0.5, height_scan=True)
+    env = LocomotionEnv(load_robot("littledog"), task, 3, dr=build_dr(DR), terrain=boards, seed=0, nthread=1,
+                        history_len=HISTORY)
+    for _ in range(3):
+        env.step(torch.zeros(3, env.num_actions))
+    obs = env.get_observations()
+    proprio = env._obs_width()
+    assert obs["history"].shape[1] == HISTORY * proprio < HISTORY * obs["policy"].shape[1]
+    torch.testing.assert_close(obs["history"][:, -proprio:], obs["policy"][:, :proprio])
+    groups = {"actor": ["policy", "privileged"], "student": ["policy", "history"]}
+    teacher = TeacherModel(obs, groups, "actor", env.num_actions, **MLP,
+                           distribution_cfg={"class_name": "GaussianDistribution", "init_std": 0.5})
+    teacher.update_normalization(obs)
+    student = StudentModel(obs, groups, "student", env.num_actions, **MLP, **SMALL_CONV)
+    student.adopt(teacher)
+    z_hat, _, _ = student.adapt(obs)
+    assert z_hat.shape == (3, MLP["latent_dim"]) and torch.isfinite(z_hat).all()
+    # the history entries are normalized as the policy observation's leading entries are
+    norm = student.obs_normalizer
+    step = obs["history"][:, -proprio:]
+    full = norm(obs["policy"])[:, :proprio]
+    torch.testing.assert_close((step - norm._mean[:, :proprio]) / (norm._std[:, :proprio] + norm.eps), full)
+    # deployed, the student is fed the same history the env built (one episode from its start)
+    env2 = LocomotionEnv(load_robot("littledog"), task, 3, dr=None, terrain=boards, seed=0, nthread=1,
+                         history_len=HISTORY)
+    class Still(torch.nn.Module):
+        def forward(self, o):
+            return torch.zeros(len(o["policy"]), env2.num_actions)
+
+    ctrl = PolicyController(env2.graph, env2.sim.model, Still(), task, command=env2.command.copy(),
+                            history_len=HISTORY)
+    ctrl.attach(env2.sim)
+    ctrl(env2.sim.time, env2.sim.qpos, env2.sim.qvel)
+    torch.testing.assert_close(ctrl.last_obs["history"], env2.get_observations()["history"])

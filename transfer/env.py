@@ -16,7 +16,8 @@ Observation groups (`num_envs` rows each):
   (`transfer.dr.perception`: noise, map offset, dropped points, latency); the DR's
   `ObservationNoise` applies to the proprioception before it.
 - `history` (if `history_len` > 0): the last `history_len` policy observations,
-  oldest first, flattened; for adaptation modules.
+  oldest first, flattened; for adaptation modules. With a height scan only their
+  proprioceptive part (the scan is in `policy`, once).
 - `privileged` (if the DR randomizes Params): the compact privileged vector of
   `transfer.privileged`, one normalized number per DR'd kind of Param (trunk mass,
   friction, kp, ...), for a teacher's encoder (`policies.adapt_models`).
@@ -161,7 +162,7 @@ class LocomotionEnv(VecEnv):
     def _restart(self) -> None:
         self._reset_envs(np.arange(self.num_envs))
         self._obs = self._observe()
-        self.history = np.repeat(self._obs["policy"][:, None], max(self.history_len, 1), axis=1)
+        self.history = np.repeat(self._history_entry()[:, None], max(self.history_len, 1), axis=1)
 
     # --- VecEnv ---------------------------------------------------------------------
     @property
@@ -218,8 +219,9 @@ class LocomotionEnv(VecEnv):
         self._obs = self._observe()
         if self.history_len:
             self.history = np.roll(self.history, -1, axis=1)
-            self.history[:, -1] = self._obs["policy"]
-            self.history[ids] = self._obs["policy"][ids, None]
+            entry = self._history_entry()
+            self.history[:, -1] = entry
+            self.history[ids] = entry[ids, None]
         return (self._tensordict(self._obs), torch.as_tensor(reward, dtype=torch.float32),
                 torch.as_tensor(done, dtype=torch.long), extras)
 
@@ -293,6 +295,11 @@ class LocomotionEnv(VecEnv):
             self.params_obs[ids] = np.concatenate(cols, axis=1)
         if self.privileged.width:
             self.privileged_obs[ids] = self.privileged.observe(self.sim, ids)
+
+    def _history_entry(self) -> np.ndarray:
+        """What the history keeps of the policy observation: all of it, or its proprioception with a scan."""
+        policy = self._obs["policy"]
+        return policy if self.scan is None else policy[:, : self._obs_width()]
 
     def _obs_width(self) -> int:
         """Width of the proprioceptive policy observation (`WalkTask.observe`)."""
