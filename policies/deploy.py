@@ -19,7 +19,7 @@ from robots.errors import UserError
 from transfer.methods import Method
 from transfer.targets import Target
 
-DR_METHODS = {"none": "none", "from_sysid": "sysid"}
+DR_METHODS = {"none": "none", "from_sysid": "sysid", "perceptive_sysid": "sysid"}
 """DR config name -> method name where it is not `dr`."""
 POLICY_TARGET = "policies.deploy.policy"
 """The `_target_` of configs/controller/policy.yaml."""

@@ -56,6 +56,7 @@ def test_method_names_come_from_the_config_or_the_class():
 @pytest.mark.parametrize("info,name", [
     ({"method": "sysid", "dr": "wide"}, "sysid"), ({"dr": "none"}, "none"), ({"dr": "from_sysid"}, "sysid"),
     ({"dr": "wide", "adapt": {"method": "rma"}}, "adaptive"), ({"dr": "wide"}, "dr"),
+    ({"dr": "perceptive"}, "dr"), ({"dr": "perceptive_sysid"}, "sysid"),
 ])
 def test_a_run_is_named_by_the_method_it_recorded(info, name):
     assert recorded_method(info) == name
