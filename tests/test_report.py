@@ -135,7 +135,7 @@ def test_write_report_writes_every_file(tmp_path):
              "success_by_member.png", "speed_vs_height.png", "robustness.png"]
     for name in names:
         assert (tmp_path / "rep" / name).stat().st_size > 0, name
-    assert set(out) == {"rows", "pairwise"}
+    assert set(out) == {"rows", "pairwise", "classes", "class_pairwise"}
     json.dumps(out, allow_nan=False)
     episodes = json.loads((tmp_path / "rep" / "episodes.json").read_text())
     assert len(episodes) == len(rows) and episodes[0]["time_to_fall_s"] in (None, rows[0]["time_to_fall_s"])
@@ -144,7 +144,7 @@ def test_write_report_writes_every_file(tmp_path):
     assert md.startswith("# Trot vs DR")
     for robot in ("littledog", "go1"):
         assert f"## Body: {robot}" in md
-    assert "pooled over members" in md and "pairwise tests" in md
+    assert "pooled over members" in md and "pairwise tests" in md and "per board class" in md
     for png in names[4:]:
         assert f"]({png})" in md
 
@@ -173,3 +173,28 @@ def test_rows_on_boards_carry_their_obstacle_height_and_the_speed_plot_has_a_pan
 
     height_px = imread(tmp_path / "speed.png").shape[0]  # one 3-inch panel per board class, stacked
     assert height_px == pytest.approx(3.0 * len(BOARDS) * 110, rel=0.02)
+
+
+def test_each_board_class_pools_its_members_and_is_tested_between_methods():
+    from transfer.report import class_rows, class_tests, format_classes
+    from transfer.stats import compare_rates
+
+    rng = np.random.default_rng(3)
+    rows = []
+    for member, board, h in [("steps_6", "steps", 6.0), ("steps_9", "steps", 9.0), ("gap_6", "gap", 6.0)]:
+        for method in ("trot", "none"):
+            rows += [_episode(rng, "littledog", "b", member, method, k, board=board, height_cm=h) for k in range(15)]
+    rows += [_episode(rng, "littledog", "b", "flat", m, k, board="flat", height_cm=0.0) for m in ("trot", "none")
+             for k in range(5)]
+    classes = class_rows(rows, np.random.default_rng(0))
+    assert {(r["member"], r["method"]) for r in classes} == {(f"class {b}", m) for b in ("steps", "gap")
+                                                            for m in ("trot", "none")}  # flat is no class
+    steps = next(r for r in classes if r["member"] == "class steps" and r["method"] == "trot")
+    mine = [r for r in rows if r["board"] == "steps" and r["method"] == "trot"]
+    assert steps["episodes"] == 30 and steps["successes"] == sum(r["success"] for r in mine)
+    assert steps["members"] == ["steps_6", "steps_9"] and steps["board"] == "steps"
+    tests = class_tests(rows, np.random.default_rng(0))
+    t = next(t for t in tests if t["member"] == "class steps")
+    none = sum(r["success"] for r in rows if r["board"] == "steps" and r["method"] == "none")
+    assert t["success_p"] == pytest.approx(compare_rates(steps["successes"], 30, none, 30))
+    assert "steps: trot" in format_classes(classes, tests)

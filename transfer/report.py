@@ -19,7 +19,9 @@ Fisher's exact test on success and a permutation test on speed and on return (se
 Holm's correction runs over the method pairs of that member, separately for success and
 speed: the family is "which methods differ on this board", as in the LittleDog reports.
 The pooled tests (member "all", after the per-member ones) treat the episodes of all
-members of a target as one sample, like the pooled rows.
+members of a target as one sample, like the pooled rows. `class_rows` and `class_tests`
+do the same per board class (member `class <board>`: e.g. every steps board of the
+target), Holm over the pairs of one class, from draws after all the others.
 `better` names the method with the higher success rate when that difference is
 significant (Holm p < 0.05), else the faster one when speed differs significantly, else
 None. `write_report` writes report.md and report.html, one page with the plots inlined
@@ -178,12 +180,43 @@ def summarize_rows(rows: list[dict], rng: np.random.Generator) -> list[dict]:
     return out
 
 
+CLASS_PREFIX = "class "
+"""Member name prefix of the per-board-class rows and tests (`class steps`)."""
+
+
+def _class_groups(rows: list[dict]) -> list[tuple[tuple, list[dict]]]:
+    """((robot, target, 'class <board>'), episodes) for every board class of a target with a board."""
+    keyed = [r for r in rows if r.get("board") not in (None, "flat")]
+    return [((r, t, CLASS_PREFIX + str(b)), g) for (r, t, b), g in _group(keyed, ("robot", "target", "board")).items()]
+
+
+def class_rows(rows: list[dict], rng: np.random.Generator) -> list[dict]:
+    """One summary per robot × target × board class × method: that class's members pooled."""
+    out = []
+    for (robot, target, member), group in _class_groups(rows):
+        for (method,), g in _group(group, ("method",)).items():
+            row = _summarize((robot, target, POOLED, method), g, rng)
+            row.update(member=member, board=member[len(CLASS_PREFIX):])
+            out.append(row)
+    return out
+
+
+def class_tests(rows: list[dict], rng: np.random.Generator, alpha: float = ALPHA) -> list[dict]:
+    """Every pair of methods on every board class of a target (its members pooled), Holm over one class's pairs."""
+    _check(rows)
+    return _tests(_class_groups(rows), rng, alpha)
+
+
 def pairwise_tests(rows: list[dict], rng: np.random.Generator, alpha: float = ALPHA) -> list[dict]:
     """Every pair of methods on every robot × target × member, then pooled (member "all"), Holm-adjusted."""
     _check(rows)
-    out: list[dict] = []
     groups = list(_group(rows, IDENTITY[:3]).items())
     groups += [((r, t, POOLED), g) for (r, t), g in _group(rows, ("robot", "target")).items()]
+    return _tests(groups, rng, alpha)
+
+
+def _tests(groups: list, rng: np.random.Generator, alpha: float) -> list[dict]:
+    out: list[dict] = []
     for (robot, target, member), group in groups:
         by_method = _group(group, ("method",))
         pairs = list(itertools.combinations(by_method, 2))
@@ -230,6 +263,17 @@ def format_pairwise(tests: list[dict], member: str = POOLED, method: str | None 
     return "\n".join(lines)
 
 
+def format_classes(classes: list[dict], class_pairs: list[dict]) -> str:
+    """One line per robot × target × board class: every method's pooled success, then its pairwise tests."""
+    lines = []
+    for (robot, target, member), group in _group(classes, ("robot", "target", "member")).items():
+        cells = "   ".join(f"{r['method']} {_rate(r)}" for r in group)
+        tests = [t for t in class_pairs if (t["robot"], t["target"], t["member"]) == (robot, target, member)]
+        ps = "; ".join(f"{t['method_a']} vs {t['method_b']} Fisher p={_fmt(t['success_p'], '.3g')}" for t in tests)
+        lines.append(f"{robot} / {target} / {member[len(CLASS_PREFIX):]}: {cells}" + (f"   ({ps})" if ps else ""))
+    return "\n".join(lines)
+
+
 def _fmt(v, spec: str = ".1f") -> str:
     return "-" if v is None else format(v, spec)
 
@@ -264,7 +308,8 @@ def format_table(summary_rows: list[dict]) -> str:
     return "\n\n".join(blocks)
 
 
-def _document(title: str, summary: list[dict], pairwise: list[dict], plots: dict[str, bool]) -> list[Block]:
+def _document(title: str, summary: list[dict], pairwise: list[dict], plots: dict[str, bool],
+              classes: list[dict] = (), class_pairs: list[dict] = ()) -> list[Block]:
     doc: list[Block] = [Heading(1, title), Paragraph(
         "Success: rate with 95 % Wilson interval. Speed [cm/s]: mean with 95 % percentile-bootstrap "
         "interval. Pairwise: Fisher exact test (success) and permutation test (speed), Holm-adjusted "
@@ -282,7 +327,13 @@ def _document(title: str, summary: list[dict], pairwise: list[dict], plots: dict
                 ["method", "members", "episodes", "success", "speed cm/s", "falls"],
                 [[r["method"], str(len(r["members"])), str(r["episodes"]), _rate(r),
                   _with_ci(r["speed_cm_s"], r["speed_ci"]), str(r["falls"])] for r in rows if r["pooled"]])]
-            tests = [t for t in pairwise if t["robot"] == robot[0] and t["target"] == target]
+            mine = [r for r in classes if r["robot"] == robot[0] and r["target"] == target]
+            if mine:
+                doc += [Heading(3, f"{target}: per board class (its members pooled)"), Table(
+                    ["class", "method", "members", "episodes", "success", "speed cm/s", "falls"],
+                    [[r["board"], r["method"], str(len(r["members"])), str(r["episodes"]), _rate(r),
+                      _with_ci(r["speed_cm_s"], r["speed_ci"]), str(r["falls"])] for r in mine])]
+            tests = [t for t in [*pairwise, *class_pairs] if t["robot"] == robot[0] and t["target"] == target]
             doc += [Heading(3, f"{target}: pairwise tests"), Table(
                 ["member", "a", "b", "success a / b", "p", "p Holm", "speed a / b", "p", "p Holm", "better"],
                 [[t["member"], t["method_a"], t["method_b"],
@@ -316,15 +367,17 @@ def write_report(rows: list[dict], out_dir: Path, title: str, rng: np.random.Gen
     out_dir.mkdir(parents=True, exist_ok=True)
     summary = summarize_rows(rows, rng)
     pairwise = pairwise_tests(rows, rng)
+    classes, class_pairs = class_rows(rows, rng), class_tests(rows, rng)
     episodes = [{k: _clean(v) for k, v in r.items()} for r in rows]
     _write_csv(rows, out_dir / "episodes.csv")
     (out_dir / "episodes.json").write_text(json.dumps(episodes, indent=1))
-    (out_dir / "summary.json").write_text(json.dumps({"title": title, "rows": summary, "pairwise": pairwise}, indent=1))
+    (out_dir / "summary.json").write_text(json.dumps({"title": title, "rows": summary, "pairwise": pairwise,
+                                                      "classes": classes, "class_pairwise": class_pairs}, indent=1))
     plots = {
         "success_by_member.png": report_plots.plot_success_by_member(summary, out_dir / "success_by_member.png"),
         "speed_vs_height.png": report_plots.plot_speed_vs_height(summary, out_dir / "speed_vs_height.png"),
         "robustness.png": report_plots.plot_robustness(summary, out_dir / "robustness.png", train_range),
     }
-    write_documents(_document(title, summary, pairwise, plots), out_dir)
+    write_documents(_document(title, summary, pairwise, plots, classes, class_pairs), out_dir)
     logger.info("wrote report of %d episodes to %s", len(rows), out_dir)
-    return {"rows": summary, "pairwise": pairwise}
+    return {"rows": summary, "pairwise": pairwise, "classes": classes, "class_pairwise": class_pairs}

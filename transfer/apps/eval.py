@@ -17,8 +17,8 @@ a `run` or `runs` entry may be a sweep directory of `s2r train -m robot=...`, wh
 this robot is taken. Prints
 the per-board table (success with 95% Wilson intervals, speed), writes `report.md`,
 `episodes.csv`/`episodes.json`, `summary.json`, PNG plots and `results.json` (`rows`:
-one per body × target member × method; `pairwise`: tests between methods) into the run
-directory.
+one per body × target member × method; `pairwise`: tests between methods; `classes` and
+`class_pairwise`: the same per board class, its members pooled) into the run directory.
 """
 
 from __future__ import annotations
@@ -35,7 +35,7 @@ from transfer.apps.common import hydra_app
 from transfer.config_nodes import set_values, to_dict
 from transfer.evaluate import evaluate
 from transfer.methods import Method, unique
-from transfer.report import format_table, write_report
+from transfer.report import format_classes, format_table, write_report
 from transfer.targets import Target
 
 log = logging.getLogger(__name__)
@@ -79,6 +79,8 @@ def main(cfg: DictConfig, out: Path) -> dict:
         rows += evaluate(graph, target, method.make_controller, method.name, cfg.episodes, cfg.seed, cfg.nthread)
     report = write_report(rows, out, f"{graph.name} on {target.name}", np.random.default_rng(cfg.seed))
     print(format_table(report["rows"]))
+    if report["classes"]:
+        print(format_classes(report["classes"], report["class_pairwise"]))
     diverged = sum(bool(r.get("diverged")) for r in rows)
     if diverged:
         print(f"{diverged} of {len(rows)} episodes diverged (counted as failures, left out of speed and distance)")
