@@ -12,7 +12,7 @@ from transfer.dr import DR, LevelState, TerrainLevels, build_dr
 from transfer.env import LocomotionEnv
 from transfer.sim import Sim
 from transfer.tasks.walk import WalkTask
-from transfer.terrain import TerrainSpec, height_at, generate
+from transfer.terrain import TerrainSpec, generate, height_at
 
 TERM = TerrainLevels(classes=["steps", "gap"], heights_cm=(2.0, 11.0), levels=4, boards_per_level=3,
                      size_m=(2.5, 2.0), max_start_level=1)

@@ -90,7 +90,7 @@ class LocomotionEnv(VecEnv):
         steps = (*steps, *self._extra_steps)
         levels = dr.terrain_levels() if dr is not None else None
         self.levels = None if levels is None else levels.state(self.num_envs, self.rng)
-        if self.levels is not None:
+        if levels is not None and self.levels is not None:
             self._pool = levels.boards()
             terrain = [self._pool[i] for i in self.levels.board_ids()]
         self.sim = Sim(graph, self.num_envs, terrain=terrain, nthread=nthread, seed=seed,

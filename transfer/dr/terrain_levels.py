@@ -95,7 +95,7 @@ class TerrainLevels:
         lo, hi = float(self.heights_cm[0]), float(self.heights_cm[1])
         return np.linspace(lo, hi, self.levels) if self.levels > 1 else np.array([hi])
 
-    def board_index(self, cls: np.ndarray, level: np.ndarray, variant: np.ndarray) -> np.ndarray:
+    def board_index(self, cls: Any, level: Any, variant: Any) -> np.ndarray:
         """Index into `boards()` of class, row and variant (arrays)."""
         return (np.asarray(cls) * self.levels + np.asarray(level)) * self.boards_per_level + np.asarray(variant)
 
