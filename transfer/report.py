@@ -38,7 +38,7 @@ import itertools
 import json
 import logging
 import math
-from collections.abc import Iterable
+from collections.abc import Iterable, Sequence
 from pathlib import Path
 
 import numpy as np
@@ -309,7 +309,7 @@ def format_table(summary_rows: list[dict]) -> str:
 
 
 def _document(title: str, summary: list[dict], pairwise: list[dict], plots: dict[str, bool],
-              classes: list[dict] = (), class_pairs: list[dict] = ()) -> list[Block]:
+              classes: Sequence[dict] = (), class_pairs: Sequence[dict] = ()) -> list[Block]:
     doc: list[Block] = [Heading(1, title), Paragraph(
         "Success: rate with 95 % Wilson interval. Speed [cm/s]: mean with 95 % percentile-bootstrap "
         "interval. Pairwise: Fisher exact test (success) and permutation test (speed), Holm-adjusted "
