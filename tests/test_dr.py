@@ -218,10 +218,10 @@ def test_observation_noise_statistics():
 
 
 def test_every_shipped_config_runs_on_littledog(dog, dog_model):
-    # from_sysid needs an identified.yaml (sysid_result=...): tests/test_sysid_* cover it
+    # from_sysid and perceptive_sysid need an identified.yaml (sysid_result=...): tests/test_sysid_* cover it
     from hydra import compose, initialize_config_dir
 
-    for path in sorted(p for p in CONFIGS.glob("*.yaml") if p.name != "from_sysid.yaml"):
+    for path in sorted(p for p in CONFIGS.glob("*.yaml") if "sysid_result" not in p.read_text()):
         with initialize_config_dir(config_dir=str(CONFIGS.parent), version_base=None):  # a config's defaults too
             dr = build_dr(compose("train", overrides=[f"dr={path.stem}"]).dr, dog_model)
         sim = _sim(dog, dr.reset_hooks(), n=4, step_hooks=dr.step_hooks())

@@ -101,3 +101,16 @@ def test_flags_from_the_jacobian():
     assert [x.identifiable for x in v] == [False, False, False, False, True]
     assert v[0].note == "confounded with b" and v[1].note == "confounded with a"
     assert v[2].note == "no logged signal depends on it" and "95% interval" in v[3].note
+
+
+def test_the_perceptive_sysid_dr_is_the_estimate_with_the_perception_errors_and_terrain_levels(tmp_path, littledog):
+    from hydra import compose, initialize_config_dir
+
+    from transfer.apps.common import CONFIG_DIR
+
+    path = ESTIMATE.to_yaml(tmp_path / "identified.yaml")
+    with initialize_config_dir(config_dir=str(CONFIG_DIR), version_base=None):
+        cfg = compose("train", overrides=["preset=perceptive", "dr=perceptive_sysid", f"sysid_result={path}"])
+    dr = build_dr(cfg.dr, littledog.compile())
+    assert set(dr.marginals(littledog.compile())) == {f"identified:{a}" for a in ESTIMATE.params}  # no wide Params
+    assert dr.perception() is not None and dr.terrain_levels() is not None and dr.terrain() is None
