@@ -14,5 +14,5 @@ task:
   height_scan: true
   gait_actions: true   # swing height and stride from the policy: the prior's 2.5 cm lift stubs 6 cm steps
 time_budget_s: 3600
-heldout_target: ${oc.select:robot.heldout_target,null}   # littledog_b on LittleDog, every heldout_every chunks
+heldout_target: ${robot.name}_b   # the robot's held-out target (configs/target/, generated for a new robot), every heldout_every chunks
 max_iterations: 100000
