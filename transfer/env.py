@@ -192,8 +192,9 @@ class LocomotionEnv(VecEnv):
                                          self.last_action, self._force, touchdown_air, fell)
         time_out = self._ep_len >= self.max_episode_length
         self._commanded_m += self.command[:, 0] * self.dt
-        if self.levels is not None:  # crossing the board ends the episode: nothing is left to walk
-            time_out |= self._walked() >= self._cross_m
+        walked = self._walked() if self.levels is not None else None
+        if walked is not None:  # crossing the board ends the episode: nothing is left to walk
+            time_out |= walked >= self._cross_m
         done = fell | time_out
         for k, v in terms.items():
             self._episode_sums.setdefault(k, np.zeros(self.num_envs))[:] += v
@@ -207,9 +208,9 @@ class LocomotionEnv(VecEnv):
             self.episodes_fell += int(fell[ids].sum())
             self.episodes_ended += len(ids)
             self.episodes_diverged += int(self.sim.diverged[ids].sum())
-            if self.levels is not None:
-                extras["log"]["/terrain/crossed_rate"] = float((self._walked()[ids] >= self._cross_m).mean())
-                moved = self.levels.update(ids, self._walked()[ids], self._commanded_m[ids], self.rng)
+            if walked is not None and self.levels is not None:
+                extras["log"]["/terrain/crossed_rate"] = float((walked[ids] >= self._cross_m).mean())
+                moved = self.levels.update(ids, walked[ids], self._commanded_m[ids], self.rng)
                 self.sim.set_boards(moved, [self._pool[i] for i in self.levels.board_ids(moved)])
                 extras["log"]["/terrain/mean_level"] = float(self.levels.level.mean())
             self._reset_envs(ids)

@@ -29,7 +29,7 @@ from transfer import report_plots
 from transfer.apps.common import hydra_app
 from transfer.config_nodes import to_dict
 from transfer.evaluate import evaluate
-from transfer.report import summarize_rows, write_report
+from transfer.report import write_report
 from transfer.stats import wilson_interval
 from transfer.targets import Target
 
@@ -102,7 +102,7 @@ def main(cfg: DictConfig, out: Path) -> dict:
             for s in (SWEEPS if sweep == "both" else (sweep,)):
                 rows += _tagged(got, s, value)
     report = write_report(rows, out, f"{graph.name} on {target.name}: robustness", np.random.default_rng(cfg.seed))
-    summary = summarize_rows(rows, np.random.default_rng(cfg.seed))
+    summary = report["rows"]
     curves = {sweep: _curve(summary, param) for sweep, param in SWEEPS.items()}
     for sweep, param in SWEEPS.items():
         report_plots.plot_robustness(summary, out / f"robustness_{sweep}.png", param=param)
