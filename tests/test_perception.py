@@ -138,7 +138,7 @@ def test_the_perceptive_preset_turns_on_the_scan_and_the_perception_dr_and_yield
     assert cfg.time_budget_s == 60 and cfg.max_iterations == 100000
     dr = build_dr(cfg.dr)
     assert dr.perception() is not None and dr.terrain() is None and dr.terrain_levels() is not None
-    assert cfg.heldout_target == "littledog_b" and cfg.task.episode_s == 30.0
+    assert cfg.heldout_target == "littledog_b" and cfg.task.episode_s == 15.0
 
 
 def test_a_target_says_how_wrong_each_members_map_is_and_eval_hands_it_to_the_policy():

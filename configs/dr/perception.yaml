@@ -8,16 +8,17 @@ curriculum: null       # the levels are the curriculum; the Param ranges are wid
 terrain_levels:
   # every class in 10 rows from 1 to 12 cm, 2 training ("A") boards per row; an
   # environment keeps its class, is promoted past half its board, demoted under half
-  # of its commanded distance, and a board crossed ends its episode. 2.5 x 2 m boards
-  # (1.5 m of obstacles, as littledog_b's): a 30 s episode at 10 cm/s reaches the far edge.
+  # of its commanded distance, and a board crossed ends its episode. 2 x 2 m boards
+  # (the obstacles within a 15 s episode's reach at 10 cm/s); environments start at
+  # random rows up to max_start_level (5.9 cm with these rows).
   _target_: transfer.dr.TerrainLevels
   classes: [rough, slope, steps, stairs, gap, barrier, logs, rocks]
   heights_cm: [1.0, 12.0]
   levels: 10
   seeds: [0, 99]
   boards_per_level: 2
-  size_m: [2.5, 2.0]
-  max_start_level: 2
+  size_m: [2.0, 2.0]
+  max_start_level: 4
   promote_fraction: 0.5
   demote_fraction: 0.5
 

@@ -10,7 +10,12 @@ defaults:
   - override /dr: perceptive
 
 task:
-  episode_s: 30.0      # the held-out episode: promotion (1.25 m) needs 4.2 cm/s, crossing (1.9 m) 6.3 cm/s
+  # 15 s episodes on the 2 x 2 m training boards, commands of 5-15 cm/s: promotion (1 m)
+  # needs 6.7 cm/s, crossing (1.4 m) 9.3 cm/s; at equal iterations the held-out checks
+  # gave 10.4 / 8.3 % (it 250 / 500) against 4.2 / 2.1 % for 30 s episodes on 2.5 m
+  # boards commanded 0-15 cm/s from rows 0-2 (docs/results.md)
+  episode_s: 15.0
+  command_vx_m_s: [0.05, 0.15]
   height_scan: true
   gait_actions: true   # swing height and stride from the policy: the prior's 2.5 cm lift stubs 6 cm steps
 time_budget_s: 3600
