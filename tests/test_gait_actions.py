@@ -38,6 +38,18 @@ def test_zero_keeps_the_prior_and_the_ends_reach_the_knee_limit_and_a_shuffle(pr
     assert knee[0] <= q[0, 2] <= knee[1]
 
 
+def test_min_lift_is_the_lowest_swing_and_a_bad_value_is_one_line():
+    graph = load_robot("littledog")
+    model = graph.compile()
+    a = np.array([[-1.0, 0.0], [-0.5, 0.0], [0.0, 0.0], [1.0, 0.0]])
+    for floor in (0.0, 0.5, 1.0):
+        lift, _ = WalkTask(gait_actions=True, min_lift=floor).prior(graph, model).gait(a)
+        np.testing.assert_allclose(lift[:3], [floor, 0.5 * (1.0 + floor), 1.0])
+        assert lift[3] > 1.0
+    with pytest.raises(UserError, match="task.min_lift=1.5 must be in"):
+        WalkTask(gait_actions=True, min_lift=1.5)
+
+
 def test_the_swing_foot_rises_by_the_lift_factor(prior):
     qpos = np.repeat(load_robot("littledog").compile().key("nominal").qpos[None], 3, axis=0)
     t = np.full(3, 10.0 + 0.75 * prior.trot.period_s)  # the ramp done; mid-swing for half the legs

@@ -15,6 +15,7 @@ gait_prior: trot                # trot: residuals on the trot generator (transfe
 heading_gain: 1.0               # the yaw command is a heading [rad], steered at 1 rad/s per rad (0: yaw-rate commands)
 command_heading_rad: [-0.5, 0.5]  # target headings, world frame (0: +x, along the boards)
 gait_actions: false             # true: two more actions set the trot prior's swing height and stride
+min_lift: 0.0                   # with gait_actions: the lowest swing, a fraction of the prior's (1: never below it)
 height_scan: false              # true: the policy sees the terrain around the base (transfer/height_scan.py, 17 x 11 points)
 rewards:
   _target_: transfer.tasks.walk.WalkRewards

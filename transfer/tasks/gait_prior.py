@@ -15,7 +15,9 @@ With gait actions (`WalkTask.gait_actions`, for obstacles the 2.5 cm lift cannot
 the policy also sets, every step, the swing height and the stride (`gait(a)`: two
 actions in [-1, 1] after clipping, mapped linearly from the prior's own size at 0 to
 `MAX_LIFT` of the leg's reach above the stance foot and 0-2 strides), as PMTG's policy
-modulates its generator.
+modulates its generator. Below 0 the lift falls to `min_lift` of the prior's (0: a shuffle;
+1: the prior's lift is the lowest, so that a policy cannot learn to drag its feet, as the
+perceptive and blind LittleDog policies did with 0: 0-0.7 cm swings, docs/results.md).
 """
 
 from __future__ import annotations
@@ -37,14 +39,15 @@ within the knee's range (LittleDog: 8.0 cm of its 12.4 cm stance depth, the knee
 class TrotPrior:
     trot: TrotController
     nominal_speed_m_s: float  # the speed the unscaled stride gives (measured: 0.65 of no-slip)
+    min_lift: float = 0.0  # the lift factor at gait action -1 (1: never below the prior's swing)
 
     @staticmethod
-    def build(graph, model, gait: TrotGait | None = None) -> TrotPrior:
+    def build(graph, model, gait: TrotGait | None = None, min_lift: float = 0.0) -> TrotPrior:
         """The trot of graph's legs (sizes scaled to them); LegError if it has none the trot can drive."""
         trot = TrotController(graph, model, dataclasses.replace(gait or TrotGait(), heading_gain=0.0, ramp_s=0.0))
         g = trot.gait
         assert g.step_length_m is not None and g.period_s is not None
-        return TrotPrior(trot, 0.65 * g.step_length_m / (g.duty * g.period_s))
+        return TrotPrior(trot, 0.65 * g.step_length_m / (g.duty * g.period_s), min_lift)
 
     def ctrl(self, time_s: np.ndarray, qpos: np.ndarray, command: np.ndarray,
              gait: np.ndarray | None = None) -> np.ndarray:
@@ -61,11 +64,11 @@ class TrotPrior:
 
         0 keeps the prior's gait; +1 lifts the swing foot to `MAX_LIFT` of the room between
         the stance foot and the hip (LittleDog: 2.5 -> 8.0 cm) and doubles the stride, -1
-        shuffles (no lift) with no stride.
+        lifts `min_lift` of the prior's swing (0: a shuffle) with no stride.
         """
         a = np.clip(actions, -1.0, 1.0)
         top = self.max_lift_factor
-        lift = np.where(a[:, 0] >= 0, 1.0 + a[:, 0] * (top - 1.0), 1.0 + a[:, 0])
+        lift = np.where(a[:, 0] >= 0, 1.0 + a[:, 0] * (top - 1.0), 1.0 + a[:, 0] * (1.0 - self.min_lift))
         return lift, 1.0 + a[:, 1]
 
     @property

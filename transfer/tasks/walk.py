@@ -92,6 +92,7 @@ class WalkTask:
     command_heading_rad: tuple[float, float] = (-0.5, 0.5)  # target headings (heading_gain > 0) [rad]
     height_scan: bool = False  # the policy also sees the terrain around the base (transfer.height_scan)
     gait_actions: bool = False  # two more actions set the trot prior's swing height and stride (gait_prior)
+    min_lift: float = 0.0  # the lowest swing the gait actions ask for, as a fraction of the prior's (1: never below it)
     rewards: WalkRewards = field(default_factory=WalkRewards)
 
     def __post_init__(self) -> None:
@@ -107,6 +108,10 @@ class WalkTask:
             from robots.errors import UserError
 
             raise UserError("task.gait_actions=true modulates the trot prior: it needs task.gait_prior=trot")
+        if not 0.0 <= self.min_lift <= 1.0:
+            from robots.errors import UserError
+
+            raise UserError(f"task.min_lift={self.min_lift:g} must be in [0, 1] (a fraction of the prior's swing height)")
 
     def num_actions(self, nu: int) -> int:
         """Actions of the policy for nu actuators: a set-point offset each, and the gait's two."""
@@ -139,7 +144,7 @@ class WalkTask:
         from transfer.tasks.gait_prior import TrotPrior
 
         try:
-            return TrotPrior.build(graph, model)
+            return TrotPrior.build(graph, model, min_lift=self.min_lift)
         except LegError as err:
             raise UserError(f"task.gait_prior=trot: {err}; or train with task.gait_prior=none") from None
 
