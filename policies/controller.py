@@ -58,6 +58,8 @@ class PolicyController:
     _scans: list | None = field(default=None, init=False)
     _last: np.ndarray | None = field(default=None, init=False)
     _history: np.ndarray | None = field(default=None, init=False)
+    _swing: np.ndarray | None = field(default=None, init=False)
+    _swing_steps: int = field(default=0, init=False)
     last_obs: TensorDict | None = field(default=None, init=False)
 
     def __post_init__(self) -> None:
@@ -90,6 +92,13 @@ class PolicyController:
         self._last = None
         self._history = None
         self._scans = None
+        self._swing, self._swing_steps = None, 0
+
+    @property
+    def mean_swing_height_m(self) -> np.ndarray | None:
+        """(n,) the swing height the gait actions asked for, averaged over the episode's steps so far;
+        None without gait actions."""
+        return None if self._swing is None else self._swing / max(self._swing_steps, 1)
 
     def __call__(self, time_s: np.ndarray, qpos: np.ndarray, qvel: np.ndarray) -> np.ndarray:
         n = len(qpos)
@@ -97,6 +106,7 @@ class PolicyController:
             self._last = np.zeros((n, self.task.num_actions(self.model.nu)))
             self._history = None
             self._scans = None
+            self._swing, self._swing_steps = None, 0
         cmd = np.broadcast_to(np.asarray(self.command, float), (n, 2))
         t = np.broadcast_to(np.asarray(time_s, float), (n,))
         phase = None if self.prior is None else self.prior.phase_obs(t)
@@ -115,6 +125,10 @@ class PolicyController:
         a = np.clip(action.numpy().astype(np.float64), -self.task.action_clip, self.task.action_clip)
         self._last = a
         joints, gait = self.task.split_actions(a, self.model.nu)
+        if gait is not None and self.prior is not None:
+            lift = self.prior.gait(gait)[0] * self.prior.trot.gait.step_height_m
+            self._swing = lift if self._swing is None else self._swing + lift
+            self._swing_steps += 1
         base = self.layout.nominal_ctrl if self.prior is None else self.prior.ctrl(t, qpos, cmd, gait)
         return base + self.task.action_scale * joints
 

@@ -73,3 +73,35 @@ def test_the_env_takes_two_more_actions_and_its_observation_matches_the_export_l
     with pytest.raises(UserError, match="gait_prior=trot"):
         WalkTask(gait_actions=True, gait_prior="none")
 
+
+
+def test_eval_rows_carry_the_swing_height_the_gait_actions_asked_for():
+    from policies.controller import PolicyController
+    from transfer.evaluate import evaluate
+    from transfer.targets import Target
+
+    graph = load_robot("littledog")
+    target = Target.from_config({"name": "flat", "robot": "littledog", "duration_s": 0.2,
+                                 "members": {"flat": {}, "also_flat": {}}})
+    nu = graph.compile().nu
+
+    def actor(lift_action):
+        def act(obs):
+            a = torch.zeros(len(obs["policy"]), nu + 2)
+            a[:, nu] = lift_action
+            return a
+        act.eval = lambda: None
+        return act
+
+    for action, floor in ((1.0, 0.0), (-1.0, 1.0), (-0.5, 0.0)):
+        task = WalkTask(gait_actions=True, min_lift=floor)
+
+        def factory(g, model, task=task, action=action):
+            return PolicyController(g, model, actor(action), task)
+
+        rows = evaluate(graph, target, factory, "policy", episodes=2, seed=0, nthread=1)
+        prior = task.prior(graph, graph.compile())
+        expected = 100 * prior.gait(np.array([[action, 0.0]]))[0][0] * prior.trot.gait.step_height_m
+        assert len(rows) == 4
+        assert [r["swing_height_cm"] for r in rows] == pytest.approx([expected] * 4)
+    assert expected == pytest.approx(1.25, abs=0.01)  # half LittleDog's 2.5 cm swing at -0.5, no floor

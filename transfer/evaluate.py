@@ -8,7 +8,9 @@ environment on its member's model (board and Params compiled in, `Sim(models=...
 a seeded initial-state perturbation per episode. An episode succeeds when the robot does not fall and crosses the board (or
 makes `target.success_distance_m` of forward progress) within `target.duration_s`. The return
 is the velocity-tracking return of the walking task, ∫ exp(−(vx − v_cmd)²/σ²) dt with
-σ = 5 cm/s, until the fall. Rows go to `transfer.report` for intervals and tests.
+σ = 5 cm/s, until the fall. A policy with gait actions also gives `swing_height_cm`: the
+swing height it asked for, averaged over the episode (null for every other controller).
+Rows go to `transfer.report` for intervals and tests.
 """
 
 from __future__ import annotations
@@ -67,6 +69,7 @@ def evaluate(
         if target.scan_latency_s and hasattr(controller, "scan_latency_steps"):
             controller.scan_latency_steps = int(round(target.scan_latency_s / sim.dt))
         ep = run_episode(sim, controller, target.duration_s)
+        swing = getattr(controller, "mean_swing_height_m", None)  # a policy with gait actions
         ground = sim.ground_height(ep.base_pos[..., 0], ep.base_pos[..., 1])
         for j, k in enumerate(ks):
             member = target.members[k]
@@ -75,10 +78,13 @@ def evaluate(
                              ep.fall_height_m, ep.diverged[:, envs])
             goal = member.success_distance(target.success_distance_m)
             m = summarize(sub, ground[:, envs], goal)
-            rows += _rows(graph.name, target, member, method, m, _tracking_return(sub, target.command_speed_cm_s / 100.0, m))
+            lift = None if swing is None else swing[envs]
+            rows += _rows(graph.name, target, member, method, m, _tracking_return(sub, target.command_speed_cm_s / 100.0, m),
+                          lift)
             done += 1
-            log.info("[%d/%d] %s %s: success %d/%d, %.2f cm/s, falls %d", done, len(target.members), method,
-                     member.name, m["crossed"].sum(), episodes, measured_mean(m["speed_cm_s"]), m["fell"].sum())
+            log.info("[%d/%d] %s %s: success %d/%d, %.2f cm/s, falls %d%s", done, len(target.members), method,
+                     member.name, m["crossed"].sum(), episodes, measured_mean(m["speed_cm_s"]), m["fell"].sum(),
+                     "" if lift is None else f", swing {100 * lift.mean():.1f} cm")
         log.info("%s: %d members x %d episodes in %.1f s", method, len(ks), episodes, time.perf_counter() - start)
     order = {m.name: i for i, m in enumerate(target.members)}
     return sorted(rows, key=lambda r: (order[r["member"]], r["episode"]))
@@ -93,7 +99,8 @@ def member_model(variant: BodyGraph, member) -> mujoco.MjModel:
     return model
 
 
-def _rows(robot: str, target: Target, member, method: str, m: dict, ret: np.ndarray) -> list[dict]:
+def _rows(robot: str, target: Target, member, method: str, m: dict, ret: np.ndarray,
+          swing_m: np.ndarray | None = None) -> list[dict]:
     out = []
     for e in range(len(ret)):
         out.append({
@@ -104,6 +111,7 @@ def _rows(robot: str, target: Target, member, method: str, m: dict, ret: np.ndar
             "time_to_fall_s": None if not m["fell"][e] else float(m["time_to_fall_s"][e]),
             "tracking_error_cm_s": float(abs(m["speed_cm_s"][e] - target.command_speed_cm_s)),
             "return": float(ret[e]), "energy_j": float(m["energy_j"][e]),
+            "swing_height_cm": None if swing_m is None else float(100 * swing_m[e]),
         })
     return out
 
