@@ -105,3 +105,40 @@ def test_eval_rows_carry_the_swing_height_the_gait_actions_asked_for():
         assert len(rows) == 4
         assert [r["swing_height_cm"] for r in rows] == pytest.approx([expected] * 4)
     assert expected == pytest.approx(1.25, abs=0.01)  # half LittleDog's 2.5 cm swing at -0.5, no floor
+
+
+def test_foot_clearance_costs_a_moving_foot_below_its_target_only():
+    from transfer.tasks.walk import WalkLayout, WalkRewards, proprio
+
+    graph = load_robot("littledog")
+    model = graph.compile()
+    layout = WalkLayout.from_model(graph, model)
+    task = WalkTask(rewards=WalkRewards(foot_clearance=-100.0), clearance_target_m=0.04)
+    n, feet = 3, 4
+    zeros = np.zeros((n, feet))
+    clearance = np.array([[0.005] * feet, [0.05] * feet, [0.005] * feet])  # shuffling, lifted, shuffling
+    speed = np.array([[0.3] * feet, [0.3] * feet, [0.0] * feet])            # moving, moving, standing
+    nominal = model.key("nominal")
+    pp = proprio(layout, np.repeat(nominal.qpos[None], n, 0), np.zeros((n, len(nominal.qvel))), np.zeros(n))
+    args = (pp, layout, np.zeros((n, 2)), np.zeros((n, 14)), np.zeros((n, 14)), np.zeros((n, 12)), zeros,
+            np.zeros(n, bool))
+    _, terms = task.reward(*args, clearance, speed)
+    expected = -100.0 * feet * (0.005 - 0.04) ** 2 * np.tanh(0.6)
+    np.testing.assert_allclose(terms["foot_clearance"], [expected, 0.0, 0.0])
+    _, off = WalkTask().reward(*args)  # the default weight 0 adds no term and needs no feet
+    assert "foot_clearance" not in off
+
+
+def test_the_env_measures_each_feet_clearance_and_horizontal_speed():
+    graph = load_robot("littledog")
+    from transfer.tasks.walk import WalkRewards
+
+    env = LocomotionEnv(graph, WalkTask(rewards=WalkRewards(foot_clearance=-100.0)), 2, seed=0, nthread=1)
+    env.step(torch.zeros(2, env.num_actions))
+    xy0 = env._geom_xpos[:, env.layout.foot_geoms, :2].copy()
+    env.step(torch.zeros(2, env.num_actions))
+    xy1 = env._geom_xpos[:, env.layout.foot_geoms, :2]
+    np.testing.assert_allclose(env._foot_speed, np.linalg.norm(xy1 - xy0, axis=2) / env.dt, atol=1e-9)
+    z = env._geom_xpos[:, env.layout.foot_geoms, 2]
+    np.testing.assert_allclose(env._clearance, z - env.layout.foot_radius[None], atol=1e-9)  # flat ground at 0
+    assert "foot_clearance" in env._episode_sums

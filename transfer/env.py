@@ -115,6 +115,9 @@ class LocomotionEnv(VecEnv):
         nfeet = len(self.layout.foot_geoms)
         self.air_time = np.zeros((self.num_envs, nfeet))
         self.in_contact = np.ones((self.num_envs, nfeet), bool)
+        self._foot_xy: np.ndarray | None = None  # (n, feet, 2) the feet's last positions, for their speed
+        self._foot_speed = np.zeros((self.num_envs, nfeet))
+        self._clearance = np.zeros((self.num_envs, nfeet))
         self._start_x = np.zeros(self.num_envs)  # base x at the episode's start
         self._commanded_m = np.zeros(self.num_envs)  # ∫ commanded forward speed dt this episode
         self._priv_params = dr.marginals(self.sim.model) if dr is not None else {}
@@ -189,7 +192,8 @@ class LocomotionEnv(VecEnv):
         touchdown_air = self._update_feet(ground)
         fell = fallen(p.height, -p.gravity[:, 2], self.sim.diverged, self.graph.meta.fall_height)
         reward, terms = self.task.reward(p, self.layout, self.task.policy_command(self.command, p.yaw), self.action,
-                                         self.last_action, self._force, touchdown_air, fell)
+                                         self.last_action, self._force, touchdown_air, fell,
+                                         self._clearance, self._foot_speed)
         time_out = self._ep_len >= self.max_episode_length
         self._commanded_m += self.command[:, 0] * self.dt
         walked = self._walked() if self.levels is not None else None
@@ -285,6 +289,8 @@ class LocomotionEnv(VecEnv):
         self.last_action[ids] = 0.0
         self.air_time[ids] = 0.0
         self.in_contact[ids] = True
+        if self._foot_xy is not None:  # no speed from the jump of a reset
+            self._foot_xy[ids] = self._geom_xpos[ids][:, self.layout.foot_geoms, :2]
         self.command[ids] = self.task.sample_commands(self.rng, len(ids))
         if self.noise is not None:
             self.noise.reset(ids, self.rng, self._obs_width())
@@ -322,6 +328,12 @@ class LocomotionEnv(VecEnv):
         z = self._geom_xpos[:, self.layout.foot_geoms, 2]
         ground = self._foot_heights() if self.has_terrain else 0.0
         clearance = z - ground - self.layout.foot_radius[None]
+        xy = self._geom_xpos[:, self.layout.foot_geoms, :2]
+        if self._foot_xy is None:
+            self._foot_xy = xy.copy()
+        self._foot_speed = np.linalg.norm(xy - self._foot_xy, axis=2) / self.dt
+        self._foot_xy[:] = xy
+        self._clearance = clearance
         # hysteresis: touch at 2 mm, lift off at 8 mm, so ground chatter is not a step
         contact = np.where(self.in_contact, clearance < 0.008, clearance < 0.002)
         touchdown = contact & ~self.in_contact

@@ -11,6 +11,7 @@ action_clip: 3.0
 tracking_sigma_m_s: 0.08
 yaw_sigma_rad_s: 0.25
 air_time_target_s: 0.1
+clearance_target_m: 0.04        # the swing height over the ground rewards.foot_clearance asks for [m]
 gait_prior: trot                # trot: residuals on the trot generator (transfer/tasks/gait_prior.py); none: from scratch
 heading_gain: 1.0               # the yaw command is a heading [rad], steered at 1 rad/s per rad (0: yaw-rate commands)
 command_heading_rad: [-0.5, 0.5]  # target headings, world frame (0: +x, along the boards)
@@ -28,4 +29,5 @@ rewards:
   torques: -0.002
   action_rate: -0.005
   feet_air_time: 0.5
+  foot_clearance: 0.0           # < 0: swing feet under clearance_target_m over their ground cost (a shuffle)
   termination: -5.0

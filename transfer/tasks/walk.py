@@ -37,6 +37,9 @@ Reward per control step (weights in `WalkRewards`):
   + lin_vel_z · v_z² + ang_vel_xy · |ω_xy|² + orientation · |g_xy|²   (penalties, w < 0)
   + base_height · (h − h_nominal)²  + torques · |τ|²  + action_rate · |a − a_prev|²
   + feet_air_time · Σ_feet (t_air − air_time_target_s) at each touchdown (steps, not shuffles)
+  + foot_clearance · Σ_feet min(0, c − clearance_target_m)² · tanh(2 |v_foot,xy|)   (w ≤ 0;
+    c: the foot's height over the ground under it, v: its horizontal speed; as Isaac Lab's
+    swing-foot clearance term: a foot that moves must be lifted, a shuffle costs)
   + termination on a fall
 Termination: base below fall height (robot.yaml), tilted past 60°, or a simulation
 MuJoCo had to reset (`transfer.episodes.fallen`); time-outs at
@@ -71,6 +74,7 @@ class WalkRewards:
     torques: float = -0.002
     action_rate: float = -0.005
     feet_air_time: float = 0.5
+    foot_clearance: float = 0.0  # < 0: swing feet below `clearance_target_m` over their ground are penalized
     termination: float = -5.0
 
 
@@ -87,6 +91,7 @@ class WalkTask:
     tracking_sigma_m_s: float = 0.08
     yaw_sigma_rad_s: float = 0.25
     air_time_target_s: float = 0.1
+    clearance_target_m: float = 0.04  # the swing height over the ground that foot_clearance asks for [m]
     gait_prior: str = "trot"  # trot: residuals on a trot generator (transfer.tasks.gait_prior); none
     heading_gain: float = 0.0  # >0: the yaw command is a heading, tracked at this rate [1/s]
     command_heading_rad: tuple[float, float] = (-0.5, 0.5)  # target headings (heading_gain > 0) [rad]
@@ -130,10 +135,11 @@ class WalkTask:
         v, length, torque = scale.speed, scale.length, scale.mass * scale.length
         w = self.rewards
         rewards = dataclasses.replace(w, lin_vel_z=w.lin_vel_z / v**2, base_height=w.base_height / length**2,
-                                      torques=w.torques / torque**2)
+                                      torques=w.torques / torque**2, foot_clearance=w.foot_clearance / length**2)
         return dataclasses.replace(
             self, command_vx_m_s=tuple(v * c for c in self.command_vx_m_s), tracking_sigma_m_s=v * self.tracking_sigma_m_s,
-            air_time_target_s=v * self.air_time_target_s, rewards=rewards)
+            air_time_target_s=v * self.air_time_target_s, clearance_target_m=length * self.clearance_target_m,
+            rewards=rewards)
 
     def prior(self, graph: BodyGraph, model: mujoco.MjModel):
         """The gait prior of this task for the robot, or None."""
@@ -168,8 +174,11 @@ class WalkTask:
 
     def reward(self, p: Proprio, layout: WalkLayout, command: np.ndarray, action: np.ndarray,
                last_action: np.ndarray, torque: np.ndarray, touchdown_air: np.ndarray,
-               fell: np.ndarray) -> tuple[np.ndarray, dict[str, np.ndarray]]:
-        """(total, per-term) rewards, (n,) each; touchdown_air (n, feet) [s] is 0 but at touchdown."""
+               fell: np.ndarray, clearance: np.ndarray | None = None,
+               foot_speed: np.ndarray | None = None) -> tuple[np.ndarray, dict[str, np.ndarray]]:
+        """(total, per-term) rewards, (n,) each; touchdown_air (n, feet) [s] is 0 but at touchdown;
+        clearance (n, feet) [m] each foot's height over its ground, foot_speed (n, feet) its
+        horizontal speed [m/s] (needed when `rewards.foot_clearance` is not 0)."""
         w = self.rewards
         lin_err = np.sum((command[:, :1] - p.lin_vel[:, :1]) ** 2, axis=1) + p.lin_vel[:, 1] ** 2
         terms = {
@@ -186,6 +195,10 @@ class WalkTask:
             * (command[:, 0] > 0.02),
             "termination": w.termination * fell,
         }
+        if w.foot_clearance:
+            assert clearance is not None and foot_speed is not None
+            low = np.minimum(clearance - self.clearance_target_m, 0.0)
+            terms["foot_clearance"] = w.foot_clearance * np.sum(low**2 * np.tanh(2.0 * foot_speed), axis=1)
         return sum(terms.values()), terms
 
 
