@@ -324,16 +324,18 @@ class LocomotionEnv(VecEnv):
         return self.sim.ground_height(xy[..., 0].T, xy[..., 1].T).T
 
     def _update_feet(self, base_ground: np.ndarray) -> np.ndarray:
-        """Advance air times; return (n, feet) air time [s] at touchdowns, else 0."""
+        """Advance air times; return (n, feet) air time [s] at touchdowns, else 0. With a
+        foot_clearance reward, also each foot's clearance and horizontal speed."""
         z = self._geom_xpos[:, self.layout.foot_geoms, 2]
         ground = self._foot_heights() if self.has_terrain else 0.0
         clearance = z - ground - self.layout.foot_radius[None]
-        xy = self._geom_xpos[:, self.layout.foot_geoms, :2]
-        if self._foot_xy is None:
-            self._foot_xy = xy.copy()
-        self._foot_speed = np.linalg.norm(xy - self._foot_xy, axis=2) / self.dt
-        self._foot_xy[:] = xy
-        self._clearance = clearance
+        if self.task.rewards.foot_clearance:  # only its reward needs the feet's speed
+            xy = self._geom_xpos[:, self.layout.foot_geoms, :2]
+            if self._foot_xy is None:
+                self._foot_xy = xy.copy()
+            self._foot_speed = np.linalg.norm(xy - self._foot_xy, axis=2) / self.dt
+            self._foot_xy[:] = xy
+            self._clearance = clearance
         # hysteresis: touch at 2 mm, lift off at 8 mm, so ground chatter is not a step
         contact = np.where(self.in_contact, clearance < 0.008, clearance < 0.002)
         touchdown = contact & ~self.in_contact
