@@ -70,8 +70,10 @@ class PolicyController:
         self.actor.eval()
 
     def attach(self, sim) -> None:
-        """The Sim this controller runs on: a perceptive policy scans its terrain."""
+        """The Sim this controller runs on: a perceptive policy scans its terrain (and its terrain trot walks on it)."""
         self._sim = sim
+        if self.prior is not None:
+            self.prior.attach(sim)
 
     def _scan(self, qpos: np.ndarray, yaw: np.ndarray) -> np.ndarray:
         if self._sim is None:
@@ -129,7 +131,10 @@ class PolicyController:
             lift = self.prior.gait(gait)[0] * self.prior.trot.gait.step_height_m
             self._swing = lift if self._swing is None else self._swing + lift
             self._swing_steps += 1
-        base = self.layout.nominal_ctrl if self.prior is None else self.prior.ctrl(t, qpos, cmd, gait)
+        if self.prior is not None and self.prior.reads_map:  # the map the scan reads, displaced alike
+            self.prior.set_map_error(None if self.map_error is None
+                                     else np.broadcast_to(np.asarray(self.map_error, float), (n, 4)))
+        base = self.layout.nominal_ctrl if self.prior is None else self.prior.ctrl(t, qpos, cmd, gait, qvel)
         return base + self.task.action_scale * joints
 
 

@@ -94,3 +94,16 @@ def test_a_map_error_displaces_what_the_scan_reads():
     truth = scan.heights(sim, base_xy - error[:, :2], yaw)
     np.testing.assert_allclose(shifted[0], truth[0] + 0.01, atol=1e-12)
     np.testing.assert_allclose(shifted[1], scan.heights(sim, base_xy, yaw)[1], atol=1e-12)
+
+
+@pytest.mark.parametrize("resolutions", [(0.02, 0.02), (0.02, 0.03)])  # one grid: one indexed read; two: per board
+def test_rows_of_some_environments_read_those_environments_boards(resolutions):
+    graph = load_robot("littledog")
+    boards = [TerrainSpec("steps", 8.0, seed=s, resolution_m=r) for s, r in zip((1, 2), resolutions)]
+    sim = Sim(graph, num_envs=3, nthread=1, terrain=[boards[0], boards[1], TerrainSpec("flat", 0.0, seed=0)])
+    rng = np.random.default_rng(1)
+    x, y = rng.uniform(-1.5, 1.5, (3, 40)), rng.uniform(-0.8, 0.8, (3, 40))
+    every = sim.ground_height_rows(x, y)
+    assert np.ptp(every[0]) > 0.01 and not np.allclose(every[0], every[1]) and np.all(every[2] == 0.0)
+    ids = np.array([2, 0])
+    np.testing.assert_array_equal(sim.ground_height_rows(x[ids], y[ids], ids), every[ids])

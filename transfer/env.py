@@ -104,6 +104,8 @@ class LocomotionEnv(VecEnv):
         self.scan = HeightScan.of(graph, self.sim.model) if task.height_scan else None
         self.layout = WalkLayout.from_model(graph, self.sim.model)
         self.prior = task.prior(graph, self.sim.model)
+        if self.prior is not None:
+            self.prior.attach(self.sim)  # the terrain trot reads the boards
         self.num_actions = task.num_actions(self.sim.model.nu)
         self.dt = self.sim.dt
         self.max_episode_length = int(round(task.episode_s / self.dt))
@@ -152,6 +154,8 @@ class LocomotionEnv(VecEnv):
             self.sim = Sim(self.graph, self.num_envs, terrain=terrain, nthread=self._nthread,
                            seed=int(self.rng.integers(2**31)), reset_hooks=hooks, step_hooks=steps)
             self.has_terrain = True
+            if self.prior is not None:
+                self.prior.attach(self.sim)
             self._geom_xpos = self.sim.batch.bind("geom_xpos")
             self._force = self.sim.batch.bind("actuator_force")
         else:
@@ -241,7 +245,9 @@ class LocomotionEnv(VecEnv):
     def _base_ctrl(self, gait: np.ndarray | None = None) -> np.ndarray:
         if self.prior is None:
             return self.layout.nominal_ctrl
-        return self.prior.ctrl(self.sim.time, self.sim.qpos, self.command, gait)
+        if self.prior.reads_map:  # through the map the policy's scan reads
+            self.prior.set_map_error(None if self.perception is None else self.perception.map_error)
+        return self.prior.ctrl(self.sim.time, self.sim.qpos, self.command, gait, self.sim.qvel)
 
     def _observe(self, perceive: bool = True) -> dict[str, np.ndarray]:
         ground = self._base_ground()
@@ -292,6 +298,8 @@ class LocomotionEnv(VecEnv):
         if self._foot_xy is not None:  # no speed from the jump of a reset
             self._foot_xy[ids] = self._geom_xpos[ids][:, self.layout.foot_geoms, :2]
         self.command[ids] = self.task.sample_commands(self.rng, len(ids))
+        if self.prior is not None:
+            self.prior.reset(ids)
         if self.noise is not None:
             self.noise.reset(ids, self.rng, self._obs_width())
         if self.perception is not None:

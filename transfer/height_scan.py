@@ -100,13 +100,7 @@ class HeightScan:
         map_error (n, 4): (dx, dy, dz [m], dyaw [rad]) of the map against the terrain: the
         map's point p shows the terrain at R(-dyaw)(p - (dx, dy)), raised by dz.
         """
-        x, y = self._xy(base_xy, yaw)
-        if map_error is not None:
-            c, s = np.cos(map_error[:, 3])[:, None], np.sin(map_error[:, 3])[:, None]
-            x, y = x - map_error[:, :1], y - map_error[:, 1:2]
-            x, y = c * x + s * y, -s * x + c * y
-        ground = sim.ground_height_rows(x, y)
-        return ground if map_error is None else ground + map_error[:, 2:3]
+        return map_ground(sim, *self._xy(base_xy, yaw), map_error)
 
     def _xy(self, base_xy: np.ndarray, yaw: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         c, s = np.cos(yaw)[:, None], np.sin(yaw)[:, None]
@@ -120,3 +114,20 @@ class HeightScan:
     def observe(self, sim, base_pos: np.ndarray, yaw: np.ndarray, map_error: np.ndarray | None = None) -> np.ndarray:
         """(n, P) normalized scan of bases at base_pos (n, 3) headed yaw (n,)."""
         return self.normalize(base_pos[:, 2], self.heights(sim, base_pos[:, :2], yaw, map_error))
+
+
+def map_ground(sim, x: np.ndarray, y: np.ndarray, map_error: np.ndarray | None = None,
+               ids: np.ndarray | None = None) -> np.ndarray:
+    """(n, P) terrain heights [m] a map displaced by map_error shows at world points x, y (n, P).
+
+    map_error (n, 4): (dx, dy, dz [m], dyaw [rad]) of the map against the terrain: the map's
+    point p shows the terrain at R(-dyaw)(p - (dx, dy)), raised by dz. Rows are environments
+    (ids: those environments' rows, map_error for all of them).
+    """
+    if map_error is not None:
+        error = map_error if ids is None else map_error[ids]
+        c, s = np.cos(error[:, 3])[:, None], np.sin(error[:, 3])[:, None]
+        x, y = x - error[:, :1], y - error[:, 1:2]
+        x, y = c * x + s * y, -s * x + c * y
+    ground = sim.ground_height_rows(x, y, ids)
+    return ground if map_error is None else ground + (map_error if ids is None else map_error[ids])[:, 2:3]

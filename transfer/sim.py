@@ -291,8 +291,9 @@ class Sim:
             out[..., ids] = height_at(h, board, np.broadcast_to(x, shape)[..., ids], np.broadcast_to(y, shape)[..., ids])
         return out
 
-    def ground_height_rows(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
-        """Ground height [m] under world points (num_envs, P): row e on environment e's board.
+    def ground_height_rows(self, x: np.ndarray, y: np.ndarray, ids: np.ndarray | None = None) -> np.ndarray:
+        """Ground height [m] under world points (num_envs, P): row e on environment e's board
+        (with ids, (len(ids), P): row j on environment ids[j]'s).
 
         The same triangles as `ground_height`, in one indexed read of every board's
         heights (a flat array with a zero board for environments on the plane) where all
@@ -300,6 +301,11 @@ class Sim:
         """
         flat = self._flat_boards
         if flat is None:
+            if ids is not None:
+                full = np.zeros((self.num_envs, x.shape[1]))
+                fx, fy = full.copy(), full.copy()
+                fx[ids], fy[ids] = x, y
+                return self.ground_height(fx.T, fy.T).T[ids]
             return self.ground_height(x.T, y.T).T
         heights, start, ncol, nrow, (half_x, half_y), (sx, sy), _ = flat
         u = (x + half_x) * sx
@@ -309,7 +315,7 @@ class Sim:
         fu = np.clip(u - c, 0.0, 1.0)
         fv = np.clip(v - r, 0.0, 1.0)
         idx = (r * ncol + c).astype(np.intp)
-        idx += start[:, None]
+        idx += (start if ids is None else start[ids])[:, None]
         corners = heights.take(idx), heights.take(idx + 1), heights.take(idx + ncol), heights.take(idx + (ncol + 1))
         return triangle_height(*corners, fu, fv)
 

@@ -202,6 +202,11 @@ class TrotController:
         if qpos.ndim != 2:
             raise ValueError(f"qpos must be (nenv, nq), got shape {qpos.shape}")
         time_s = np.broadcast_to(np.asarray(time_s, dtype=float), qpos.shape[:1])
+        return self.set_points(self.plan(time_s, qpos, qvel, stride_scale, lift_scale))
+
+    def plan(self, time_s: np.ndarray, qpos: np.ndarray, qvel: np.ndarray,
+             stride_scale: np.ndarray | None = None, lift_scale: np.ndarray | None = None) -> np.ndarray:
+        """Foot-centre targets in the hip frames [m], (nenv, n, 3), with the speed and placement feedback."""
         g = self.gait
         feedback_on = self.walk_speed_m_s > 0 and (g.speed_gain > 0 or g.placement_gain > 0)
         if feedback_on:
@@ -220,7 +225,11 @@ class TrotController:
             stance_s, reach = g.duty * g.period_s, g.step_length_m
             shift = g.placement_gain * stance_s * np.stack([v - ramp * self.walk_speed_m_s, v_side], axis=-1)
             targets[..., :2] += np.clip(shift, -reach, reach)[:, None, :]
+        return targets
+
+    def set_points(self, targets: np.ndarray) -> np.ndarray:
+        """(nenv, nu) joint set-points [rad] that put the feet on targets (nenv, n, 3) of the hip frames."""
         q = leg_ik(targets, self.legs)  # (nenv, n, 3)
-        ctrl = np.repeat(self._hold[None], qpos.shape[0], axis=0)
-        ctrl[:, self._columns] = q.reshape(len(qpos), -1)
+        ctrl = np.repeat(self._hold[None], len(targets), axis=0)
+        ctrl[:, self._columns] = q.reshape(len(targets), -1)
         return ctrl

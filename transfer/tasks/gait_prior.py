@@ -9,7 +9,11 @@ periodic foot-trajectory generator (the trot of `transfer.controllers.trot`, wit
 stride scaled by the commanded speed and its heading feedback off, since the command
 sets the yaw rate) proposes set-points, and the policy adds joint offsets. The policy
 sees the gait phase. The generator makes learning fast on two cores; the policy does
-the balancing, speed tracking and terrain adaptation. `prior: none` trains from scratch.
+the balancing, speed tracking and terrain adaptation. `prior: none` trains from scratch;
+`prior: terrain_trot` is the trot on the map (`transfer.controllers.terrain_trot`: feet
+that follow the terrain, land on level ground and swing over what lies ahead), for a
+perceptive policy: it reads the map the policy's scan reads, displaced by the same map
+error.
 
 With gait actions (`WalkTask.gait_actions`, for obstacles the 2.5 cm lift cannot clear)
 the policy also sets, every step, the swing height and the stride (`gait(a)`: two
@@ -27,6 +31,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from transfer.controllers.terrain_trot import TerrainTrotController
 from transfer.controllers.trot import TrotController, TrotGait
 
 MAX_LIFT = 0.65
@@ -42,22 +47,48 @@ class TrotPrior:
     min_lift: float = 0.0  # the lift factor at gait action -1 (1: never below the prior's swing)
 
     @staticmethod
-    def build(graph, model, gait: TrotGait | None = None, min_lift: float = 0.0) -> TrotPrior:
-        """The trot of graph's legs (sizes scaled to them); LegError if it has none the trot can drive."""
-        trot = TrotController(graph, model, dataclasses.replace(gait or TrotGait(), heading_gain=0.0, ramp_s=0.0))
+    def build(graph, model, gait: TrotGait | None = None, min_lift: float = 0.0, terrain: bool = False) -> TrotPrior:
+        """The trot of graph's legs (sizes scaled to them); LegError if it has none the trot can drive.
+        terrain: the trot on the map (`TerrainTrotController`), which needs `attach(sim)`."""
+        kind = TerrainTrotController if terrain else TrotController
+        trot = kind(graph, model, dataclasses.replace(gait or TrotGait(), heading_gain=0.0, ramp_s=0.0))
         g = trot.gait
         assert g.step_length_m is not None and g.period_s is not None
         return TrotPrior(trot, 0.65 * g.step_length_m / (g.duty * g.period_s), min_lift)
 
     def ctrl(self, time_s: np.ndarray, qpos: np.ndarray, command: np.ndarray,
-             gait: np.ndarray | None = None) -> np.ndarray:
-        """Set-points of the trot at the commanded speed; gait (n, 2) actions modulate lift and stride."""
+             gait: np.ndarray | None = None, qvel: np.ndarray | None = None) -> np.ndarray:
+        """Set-points of the trot at the commanded speed; gait (n, 2) actions modulate lift and stride;
+        qvel (n, nv): the terrain trot's footholds lead the body's travel (the trot's feedback is off)."""
         scale = np.clip(command[:, 0] / self.nominal_speed_m_s, 0.0, 2.0)
         lift = None
         if gait is not None:
             lift, stride = self.gait(gait)
             scale = np.clip(scale * stride, 0.0, 2.0)
-        return self.trot(time_s, qpos, np.zeros(0), stride_scale=scale, lift_scale=lift)
+        if qvel is None:
+            qvel = np.zeros((len(qpos), self.trot._vel_adr + 6))
+        return self.trot(time_s, qpos, qvel, stride_scale=scale, lift_scale=lift)
+
+    @property
+    def reads_map(self) -> bool:
+        """Whether the trot reads the terrain (`task.gait_prior=terrain_trot`): it needs `attach`."""
+        return isinstance(self.trot, TerrainTrotController)
+
+    def attach(self, sim, map_error: np.ndarray | None = None) -> None:
+        """The Sim whose boards the terrain trot reads, through a map displaced by map_error (n, 4)."""
+        if isinstance(self.trot, TerrainTrotController):
+            self.trot.attach(sim)
+            self.trot.map_error = map_error
+
+    def set_map_error(self, map_error: np.ndarray | None) -> None:
+        """The map's registration error the terrain trot reads through from now on (n, 4), or None."""
+        if isinstance(self.trot, TerrainTrotController):
+            self.trot.map_error = map_error
+
+    def reset(self, ids: np.ndarray) -> None:
+        """Environments ids start an episode (the terrain trot's footholds)."""
+        if isinstance(self.trot, TerrainTrotController):
+            self.trot.reset(ids)
 
     def gait(self, actions: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(lift factor, stride factor), (n,) each, of gait actions (n, 2) clipped to [-1, 1].

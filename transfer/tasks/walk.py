@@ -8,8 +8,10 @@ Every reward and observation of the task is defined here, in one place; its term
 is the one fall rule of every episode (`transfer.episodes.fallen`).
 
 Action: joint set-point offsets, ctrl = prior + action_scale · clip(a, ±clip), where the
-prior is the trot generator's set-points (`gait_prior: trot`, `transfer.tasks.gait_prior`)
-or the nominal pose (`gait_prior: none`). With `gait_actions`, two more actions set the
+prior is the trot generator's set-points (`gait_prior: trot`, `transfer.tasks.gait_prior`),
+the trot on the map (`gait_prior: terrain_trot`: terrain-following feet, level footholds,
+swings over the ground ahead, read from the same map as the height scan) or the nominal
+pose (`gait_prior: none`). With `gait_actions`, two more actions set the
 prior's swing height and stride each step (`TrotPrior.gait`), so the policy can step
 over obstacles the prior's lift would stub.
 
@@ -57,6 +59,8 @@ import numpy as np
 from robots.graph import NOMINAL_KEY, BodyGraph
 from transfer.spatial import rotate_inverse, yaw
 
+GAIT_PRIORS = ("trot", "terrain_trot", "none")
+"""task.gait_prior: the trot generator, the trot on the map (`transfer.controllers.terrain_trot`), or none."""
 GAIT_ACTIONS = 2
 """Actions after the joint offsets with `gait_actions`: swing height and stride (`TrotPrior.gait`)."""
 
@@ -92,7 +96,7 @@ class WalkTask:
     yaw_sigma_rad_s: float = 0.25
     air_time_target_s: float = 0.1
     clearance_target_m: float = 0.04  # the swing height over the ground that foot_clearance asks for [m]
-    gait_prior: str = "trot"  # trot: residuals on a trot generator (transfer.tasks.gait_prior); none
+    gait_prior: str = "trot"  # trot: residuals on a trot generator (transfer.tasks.gait_prior); terrain_trot; none
     heading_gain: float = 0.0  # >0: the yaw command is a heading, tracked at this rate [1/s]
     command_heading_rad: tuple[float, float] = (-0.5, 0.5)  # target headings (heading_gain > 0) [rad]
     height_scan: bool = False  # the policy also sees the terrain around the base (transfer.height_scan)
@@ -101,18 +105,18 @@ class WalkTask:
     rewards: WalkRewards = field(default_factory=WalkRewards)
 
     def __post_init__(self) -> None:
-        if self.gait_prior not in ("trot", "none"):
+        if self.gait_prior not in GAIT_PRIORS:
             from robots.errors import UserError
 
-            raise UserError(f"task.gait_prior={self.gait_prior!r}: use trot or none")
+            raise UserError(f"task.gait_prior={self.gait_prior!r}: use one of {', '.join(GAIT_PRIORS)}")
         if self.heading_gain < 0:
             from robots.errors import UserError
 
             raise UserError(f"task.heading_gain={self.heading_gain:g} must be >= 0 (0: yaw-rate commands)")
-        if self.gait_actions and self.gait_prior != "trot":
+        if self.gait_actions and self.gait_prior == "none":
             from robots.errors import UserError
 
-            raise UserError("task.gait_actions=true modulates the trot prior: it needs task.gait_prior=trot")
+            raise UserError("task.gait_actions=true modulates the trot prior: it needs task.gait_prior=trot or terrain_trot")
         if not 0.0 <= self.min_lift <= 1.0:
             from robots.errors import UserError
 
@@ -150,7 +154,7 @@ class WalkTask:
         from transfer.tasks.gait_prior import TrotPrior
 
         try:
-            return TrotPrior.build(graph, model, min_lift=self.min_lift)
+            return TrotPrior.build(graph, model, min_lift=self.min_lift, terrain=self.gait_prior == "terrain_trot")
         except LegError as err:
             raise UserError(f"task.gait_prior=trot: {err}; or train with task.gait_prior=none") from None
 

@@ -1,0 +1,8 @@
+# The trot on a known map (transfer/controllers/terrain_trot.py): the trot of controller=trot
+# whose feet follow the board's heights and swing over the ground ahead of them; the scripted
+# feasibility check of the board classes (s2r eval controller=terrain_trot)
+defaults:
+  - trot
+_target_: transfer.controllers.terrain_trot.TerrainTrotController
+clearance_m: null   # extra lift over higher ground ahead [m]; null: 1.5 cm x leg / 15 cm
+max_step_m: null    # the most a foot target moves for the terrain [m]; null: 0.8 of the stance height

@@ -1,0 +1,183 @@
+"""The trot on a known map: feet follow the terrain, land on level ground and swing over what lies ahead.
+
+    trot = TerrainTrotController(graph, model, TrotGait())   # controller=terrain_trot
+    ep = run_episode(sim, trot, 30.0)                         # attach(sim) hands it the boards
+
+What LittleDog's teams had and the blind trot lacks: the board's heights (a scanned board
+registered by motion capture). The hip-frame trot of `transfer.controllers.trot` is kept
+and three things are added, each read from the map (`transfer.height_scan.map_ground`: the
+triangles MuJoCo collides with, displaced by `map_error` if one is set):
+- terrain following: each foot target is raised by the ground under the foot (the highest
+  its sphere spans) relative to the mean under all feet, so the legs conform to the
+  terrain and the body follows the mean ground;
+- footholds: at lift-off a foot picks the landing spot nearest the trot's whose ground is
+  level under it (no edge within its radius and 1 cm), shifted by up to 0.3 leg lengths
+  (`FOOTHOLD_SHIFTS`), and holds it through the next stance; a foot that lands on an
+  edge slides off it, one that lands at a step's face stubs;
+- swing clearance: a swing foot rises, on top of the trot's lift, over the highest ground
+  between it and where it lands, plus `clearance_m` wherever that ground is higher than
+  the ground under it.
+
+Uses: a scripted baseline with the map (`s2r eval controller=terrain_trot`), the check of
+what a scripted motion can cross on a board class, and the prior of a perceptive policy
+(`task.gait_prior=terrain_trot`, reading the map the policy's scan reads). Myopic: no
+body shift, no footstep sequence planning, no recovery.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from robots.errors import UserError
+from robots.graph import BodyGraph
+from robots.legs import leg_fk
+from transfer.controllers.trot import REFERENCE_LEG_M, TrotController, TrotGait
+from transfer.height_scan import map_ground
+
+PATH_SAMPLES = 6
+"""Points of the ground sampled along each swing foot's remaining path."""
+FOOTHOLD_SHIFTS = (0.0, 0.05, 0.1, -0.05, 0.15, 0.2, -0.1, 0.25, 0.3)
+"""Landing shifts a foot tries, in leg lengths (LittleDog: 0.75 cm steps), in order of preference."""
+FOOTHOLD_MARGIN_M = 0.01
+"""Level ground a foothold needs beyond the foot's radius, each side [m]."""
+FOOTHOLD_LEVEL_M = 0.006
+"""The most the ground may vary under a foothold [m]."""
+
+
+class TerrainTrotController(TrotController):
+    """The trot with terrain-following feet on the map of the Sim it is attached to (module docstring).
+
+    Args:
+        clearance_m: extra swing height over ground ahead that is higher than the ground
+            the foot left [m]; None: 1.5 cm · leg / 15 cm.
+        max_step_m: the most a foot target is raised or lowered from the trot's [m]
+            (the leg's reach); None: 0.8 of the stance height below the hip.
+    """
+
+    def __init__(self, graph: BodyGraph, model, gait: TrotGait | None = None, speed_m_s: float | None = None,
+                 clearance_m: float | None = None, max_step_m: float | None = None):
+        super().__init__(graph, model, gait or TrotGait(), speed_m_s)
+        ratio = self.legs.leg_length_m / REFERENCE_LEG_M
+        self.clearance_m = 0.015 * ratio if clearance_m is None else float(clearance_m)
+        stance = float(-np.mean(self._foot0[:, 2]))
+        self.max_step_m = 0.8 * stance if max_step_m is None else float(max_step_m)
+        self._radius = np.array([model.geom(name).size[0] for name in self.legs.names])
+        self._pos_adr = self._quat_adr - 3
+        self._leg_qpos = np.array([[model.jnt_qposadr[model.joint(j).id] for j in names] for names in self.legs.joints])
+        self._sim = None
+        self.map_error: np.ndarray | None = None
+        """(n, 4) (dx, dy, dz [m], dyaw [rad]) of the map against the terrain (`map_ground`), or None: exact."""
+        self._shift: np.ndarray | None = None  # (n, legs) fore shift of each foot's path [m]
+        self._shift_from: np.ndarray | None = None
+        self._was_swing: np.ndarray | None = None
+
+    def attach(self, sim) -> None:
+        """The Sim whose boards are the map; a new episode."""
+        self._sim = sim
+        self._shift = self._shift_from = self._was_swing = None
+
+    def reset(self, ids: np.ndarray) -> None:
+        """Environments ids start a new episode: their feet forget their footholds."""
+        if self._shift is not None and self._shift_from is not None:
+            self._shift[ids] = 0.0
+            self._shift_from[ids] = 0.0
+
+    def _ground(self, x: np.ndarray, y: np.ndarray, ids: np.ndarray | None = None) -> np.ndarray:
+        """Map heights [m] at world points (rows: environments, or those of ids), (rows, ...) in and out."""
+        shape = x.shape
+        rows = len(x)
+        h = map_ground(self._sim, x.reshape(rows, -1), y.reshape(rows, -1), self.map_error, ids)
+        return h.reshape(shape)
+
+    def plan(self, time_s, qpos, qvel, stride_scale=None, lift_scale=None) -> np.ndarray:
+        targets = super().plan(time_s, qpos, qvel, stride_scale, lift_scale)
+        if self._sim is None:
+            raise UserError("controller=terrain_trot needs the map: run it through transfer.episodes.run_episode "
+                            "(s2r eval, s2r rollout), or attach(sim) first")
+        targets = targets.copy()
+        shift = self.foothold_shift(time_s, qpos, qvel, targets)
+        targets[..., 0] += shift
+        assert self._shift is not None
+        targets[..., 2] += self.terrain_offsets(time_s, qpos, targets, self._shift - shift)
+        return targets
+
+    def foothold_shift(self, time_s: np.ndarray, qpos: np.ndarray, qvel: np.ndarray, targets: np.ndarray) -> np.ndarray:
+        """(nenv, legs) fore shifts [m] of the feet's paths: at each lift-off a foot picks the nearest
+        landing spot whose ground is level under it (no edge within a radius and a margin), shifted
+        by up to `FOOTHOLD_SHIFTS` leg lengths, blends to it over the swing and holds it through stance."""
+        g = self.gait
+        assert g.step_length_m is not None and g.period_s is not None
+        n, legs = targets.shape[:2]
+        phase = np.mod(time_s[:, None] / g.period_s + self._phase, 1.0)
+        swing = phase >= g.duty
+        if self._shift is None or self._shift.shape != (n, legs):
+            self._shift = np.zeros((n, legs))
+            self._shift_from = np.zeros((n, legs))
+            self._was_swing = swing.copy()
+        assert self._shift_from is not None and self._was_swing is not None
+        lift_off = swing & ~self._was_swing
+        rows = np.flatnonzero(lift_off.any(axis=1))
+        if len(rows):
+            q, t = qpos[rows], targets[rows]
+            _, c, s = self._yaw(q)
+            v = c[:, 0] * qvel[rows, self._vel_adr] + s[:, 0] * qvel[rows, self._vel_adr + 1]
+            tx, ty = self._world(q, c, s, t[..., :2])
+            # where the trot would land: its stride on, plus the body's travel over the swing
+            land = g.step_length_m + np.maximum(v, 0.0)[:, None] * (1.0 - g.duty) * g.period_s
+            shifts = self.legs.leg_length_m * np.array(FOOTHOLD_SHIFTS)  # (C,) in order of preference
+            r = self._radius[None, :, None, None]
+            foot = np.linspace(-1.0, 1.0, 5) * (r + FOOTHOLD_MARGIN_M)  # (1, legs, 1, 5)
+            along = (land[..., None, None] + shifts[None, None, :, None]) + foot  # (rows, legs, C, 5)
+            h = self._ground(tx[..., None, None] + c[..., None, None] * along,
+                             ty[..., None, None] + s[..., None, None] * along, rows)
+            level = (h.max(axis=-1) - h.min(axis=-1)) < FOOTHOLD_LEVEL_M  # (rows, legs, C)
+            pick = shifts[np.where(level.any(axis=-1), level.argmax(axis=-1), 0)]
+            new = lift_off[rows]
+            self._shift_from[rows] = np.where(new, self._shift[rows], self._shift_from[rows])
+            self._shift[rows] = np.where(new, pick, self._shift[rows])
+        self._was_swing = swing
+        s_swing = np.where(swing, (phase - g.duty) / (1.0 - g.duty), 1.0)
+        blend = 0.5 * (1.0 - np.cos(np.pi * s_swing))
+        return self._shift_from + (self._shift - self._shift_from) * blend
+
+    def _yaw(self, qpos):
+        w, x, y, z = np.moveaxis(qpos[:, self._quat_adr : self._quat_adr + 4], -1, 0)
+        psi = np.arctan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
+        return psi, np.cos(psi)[:, None], np.sin(psi)[:, None]
+
+    def _world(self, qpos, c, s, local):
+        """World x, y (n, legs) of hip-frame points (n, legs, 2) (base axes, yaw only)."""
+        base = qpos[:, self._pos_adr : self._pos_adr + 2]
+        local = self.legs.hip_pos[None, :, :2] + local
+        return base[:, :1] + c * local[..., 0] - s * local[..., 1], base[:, 1:2] + s * local[..., 0] + c * local[..., 1]
+
+    def terrain_offsets(self, time_s: np.ndarray, qpos: np.ndarray, targets: np.ndarray,
+                        shift_left: np.ndarray | float = 0.0) -> np.ndarray:
+        """(nenv, legs) heights [m] added to the hip-frame foot targets (module docstring); shift_left
+        (nenv, legs): how much further each foot's foothold lies than its target's path [m]."""
+        g = self.gait
+        assert g.step_length_m is not None and g.period_s is not None
+        _, c, s = self._yaw(qpos)
+        foot = leg_fk(qpos[:, self._leg_qpos], self.legs)  # where the feet are, (n, legs, 3)
+        ax, ay = self._world(qpos, c, s, foot[..., :2])
+        tx, ty = self._world(qpos, c, s, targets[..., :2])
+        phase = np.mod(time_s[:, None] / g.period_s + self._phase, 1.0)
+        swing = phase >= g.duty
+        s_swing = np.where(swing, (phase - g.duty) / (1.0 - g.duty), 0.0)
+        # a swing foot's path: from where it is (one radius behind) to where it lands, what is
+        # left of the trot's -cos travel (at most two strides) past its target, one radius on
+        left = np.where(swing, g.step_length_m * (1.0 + np.cos(np.pi * s_swing)) + shift_left, 0.0)
+        r = self._radius
+        start = (ax - tx) * c + (ay - ty) * s - r  # along the heading, from the target
+        ahead = np.linspace(0.0, 1.0, PATH_SAMPLES)
+        along = start[..., None] + (left + r - start)[..., None] * ahead  # (n, legs, K)
+        px, py = tx[..., None] + c[..., None] * along, ty[..., None] + s[..., None] * along
+        ground = self._ground(px, py)
+        # under a foot: the highest ground its sphere spans, where it is
+        fx = ax[..., None] + c[..., None] * r[:, None] * np.array([-1.0, 0.0, 1.0])
+        fy = ay[..., None] + s[..., None] * r[:, None] * np.array([-1.0, 0.0, 1.0])
+        here = self._ground(fx, fy).max(axis=-1)
+        ref = here.mean(axis=1, keepdims=True)
+        path = np.where(swing, np.maximum(ground.max(axis=-1), here), here)
+        bump = np.where(path > here + 0.005, self.clearance_m * np.sin(np.pi * s_swing), 0.0)
+        return np.clip(path - ref + bump, -self.max_step_m, self.max_step_m)
