@@ -124,10 +124,9 @@ def map_ground(sim, x: np.ndarray, y: np.ndarray, map_error: np.ndarray | None =
     point p shows the terrain at R(-dyaw)(p - (dx, dy)), raised by dz. Rows are environments
     (ids: those environments' rows, map_error for all of them).
     """
-    if map_error is not None:
-        error = map_error if ids is None else map_error[ids]
-        c, s = np.cos(error[:, 3])[:, None], np.sin(error[:, 3])[:, None]
-        x, y = x - error[:, :1], y - error[:, 1:2]
-        x, y = c * x + s * y, -s * x + c * y
-    ground = sim.ground_height_rows(x, y, ids)
-    return ground if map_error is None else ground + (map_error if ids is None else map_error[ids])[:, 2:3]
+    if map_error is None:
+        return sim.ground_height_rows(x, y, ids)
+    error = map_error if ids is None else map_error[ids]
+    c, s = np.cos(error[:, 3])[:, None], np.sin(error[:, 3])[:, None]
+    x, y = x - error[:, :1], y - error[:, 1:2]
+    return sim.ground_height_rows(c * x + s * y, -s * x + c * y, ids) + error[:, 2:3]

@@ -33,6 +33,7 @@ from robots.graph import BodyGraph
 from robots.legs import leg_fk
 from transfer.controllers.trot import REFERENCE_LEG_M, TrotController, TrotGait
 from transfer.height_scan import map_ground
+from transfer.spatial import yaw
 
 PATH_SAMPLES = 6
 """Points of the ground sampled along each swing foot's remaining path."""
@@ -108,8 +109,7 @@ class TerrainTrotController(TrotController):
         g = self.gait
         assert g.step_length_m is not None and g.period_s is not None
         n, legs = targets.shape[:2]
-        phase = np.mod(time_s[:, None] / g.period_s + self._phase, 1.0)
-        swing = phase >= g.duty
+        swing, progress = self._swing(time_s)
         if self._shift is None or self._shift.shape != (n, legs):
             self._shift = np.zeros((n, legs))
             self._shift_from = np.zeros((n, legs))
@@ -119,7 +119,7 @@ class TerrainTrotController(TrotController):
         rows = np.flatnonzero(lift_off.any(axis=1))
         if len(rows):
             q, t = qpos[rows], targets[rows]
-            _, c, s = self._yaw(q)
+            c, s = self._heading(q)
             v = c[:, 0] * qvel[rows, self._vel_adr] + s[:, 0] * qvel[rows, self._vel_adr + 1]
             tx, ty = self._world(q, c, s, t[..., :2])
             # where the trot would land: its stride on, plus the body's travel over the swing
@@ -136,14 +136,21 @@ class TerrainTrotController(TrotController):
             self._shift_from[rows] = np.where(new, self._shift[rows], self._shift_from[rows])
             self._shift[rows] = np.where(new, pick, self._shift[rows])
         self._was_swing = swing
-        s_swing = np.where(swing, (phase - g.duty) / (1.0 - g.duty), 1.0)
-        blend = 0.5 * (1.0 - np.cos(np.pi * s_swing))
+        blend = 0.5 * (1.0 - np.cos(np.pi * np.where(swing, progress, 1.0)))
         return self._shift_from + (self._shift - self._shift_from) * blend
 
-    def _yaw(self, qpos):
-        w, x, y, z = np.moveaxis(qpos[:, self._quat_adr : self._quat_adr + 4], -1, 0)
-        psi = np.arctan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
-        return psi, np.cos(psi)[:, None], np.sin(psi)[:, None]
+    def _swing(self, time_s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(nenv, legs) whether each foot swings, and how far into its swing (0 to 1; 0 in stance)."""
+        g = self.gait
+        assert g.period_s is not None
+        phase = np.mod(time_s[:, None] / g.period_s + self._phase, 1.0)
+        swing = phase >= g.duty
+        return swing, np.where(swing, (phase - g.duty) / (1.0 - g.duty), 0.0)
+
+    def _heading(self, qpos: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """cos and sin (nenv, 1) of the base's yaw."""
+        psi = yaw(qpos[:, self._quat_adr : self._quat_adr + 4])
+        return np.cos(psi)[:, None], np.sin(psi)[:, None]
 
     def _world(self, qpos, c, s, local):
         """World x, y (n, legs) of hip-frame points (n, legs, 2) (base axes, yaw only)."""
@@ -157,13 +164,11 @@ class TerrainTrotController(TrotController):
         (nenv, legs): how much further each foot's foothold lies than its target's path [m]."""
         g = self.gait
         assert g.step_length_m is not None and g.period_s is not None
-        _, c, s = self._yaw(qpos)
+        c, s = self._heading(qpos)
         foot = leg_fk(qpos[:, self._leg_qpos], self.legs)  # where the feet are, (n, legs, 3)
         ax, ay = self._world(qpos, c, s, foot[..., :2])
         tx, ty = self._world(qpos, c, s, targets[..., :2])
-        phase = np.mod(time_s[:, None] / g.period_s + self._phase, 1.0)
-        swing = phase >= g.duty
-        s_swing = np.where(swing, (phase - g.duty) / (1.0 - g.duty), 0.0)
+        swing, s_swing = self._swing(time_s)
         # a swing foot's path: from where it is (one radius behind) to where it lands, what is
         # left of the trot's -cos travel (at most two strides) past its target, one radius on
         left = np.where(swing, g.step_length_m * (1.0 + np.cos(np.pi * s_swing)) + shift_left, 0.0)

@@ -74,11 +74,10 @@ class TrotPrior:
         """Whether the trot reads the terrain (`task.gait_prior=terrain_trot`): it needs `attach`."""
         return isinstance(self.trot, TerrainTrotController)
 
-    def attach(self, sim, map_error: np.ndarray | None = None) -> None:
-        """The Sim whose boards the terrain trot reads, through a map displaced by map_error (n, 4)."""
+    def attach(self, sim) -> None:
+        """The Sim whose boards the terrain trot reads (its map error: `set_map_error`)."""
         if isinstance(self.trot, TerrainTrotController):
             self.trot.attach(sim)
-            self.trot.map_error = map_error
 
     def set_map_error(self, map_error: np.ndarray | None) -> None:
         """The map's registration error the terrain trot reads through from now on (n, 4), or None."""
