@@ -113,7 +113,8 @@ def quiet(out: Path):
 
 
 def update_threads(runner, threads: int | None) -> None:
-    """Run the learner's update (`runner.alg.update`) on `threads` torch threads, collection on the others.
+    """Run the learner's update (`runner.alg.update`, and `compute_returns`) on `threads` torch threads,
+    collection on the others.
 
     The physics is idle while the learner updates, so the update may use every core;
     collection keeps `torch_threads` (1), since torch threads left spinning after a
@@ -124,17 +125,19 @@ def update_threads(runner, threads: int | None) -> None:
         return
     import torch
 
-    update = runner.alg.update
+    def threaded(step):
+        def run(*args, **kwargs):
+            before = torch.get_num_threads()
+            torch.set_num_threads(threads)
+            try:
+                return step(*args, **kwargs)
+            finally:
+                torch.set_num_threads(before)
+        return run
 
-    def threaded_update(*args, **kwargs):
-        before = torch.get_num_threads()
-        torch.set_num_threads(threads)
-        try:
-            return update(*args, **kwargs)
-        finally:
-            torch.set_num_threads(before)
-
-    runner.alg.update = threaded_update
+    runner.alg.update = threaded(runner.alg.update)
+    # the rollout's values (`policies.batched_values`) are computed there, with the physics idle too
+    runner.alg.compute_returns = threaded(runner.alg.compute_returns)
 
 
 def make_runner(env, tcfg: dict, out: Path, robot: str, dr: str, task_cfg: dict):

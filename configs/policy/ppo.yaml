@@ -1,4 +1,4 @@
-# rsl_rl OnPolicyRunner + PPO (rsl-rl-lib 6.x layout), used as is
+# rsl_rl OnPolicyRunner + PPO (rsl-rl-lib 6.x layout); the PPO computes its values once per rollout (policies/batched_values.py)
 runner: OnPolicyRunner
 num_steps_per_env: 24
 save_interval: 50
@@ -7,7 +7,7 @@ obs_groups:
   critic: [critic]
 logger: tensorboard
 algorithm:
-  class_name: PPO
+  class_name: "policies.batched_values:BatchedValuePPO"   # rsl_rl PPO, its values computed once per rollout
   num_learning_epochs: 5
   num_mini_batches: 4
   clip_param: 0.2

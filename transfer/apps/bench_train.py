@@ -8,7 +8,8 @@ substeps: (1) env collection with the policy in the loop (rsl_rl's `alg.act` +
 `LocomotionEnv.step`: rewards, resets, observations), the set-points it writes recorded;
 (2) raw `Batch.step` of the same physics: a bare Batch with the env's per-environment
 models (`Sim.raw_twin`), from the collection's start state, replaying those set-points;
-(3) the PPO update time of one iteration. Then (4) trains from scratch until the
+(3) the PPO update time of one iteration, with its `compute_returns` (where the
+rollout's critic values are computed, `policies.batched_values`). Then (4) trains from scratch until the
 nominal walking criterion holds (≥ 7.2 cm/s for 20 s without falling in ≥ 90 % of
 nominal episodes) or `time_budget_s` runs out. Prints everything and the ratio
 collection ÷ raw (what the env and the policy add to the physics); for context also
@@ -103,8 +104,9 @@ def main(cfg: DictConfig, out: Path) -> dict:
             actions = runner.alg.act(obs)
             obs, rew, dones, extras = env.step(actions)
             runner.alg.process_env_step(obs, rew, dones, extras)
-        runner.alg.compute_returns(obs)
     t = time.perf_counter()
+    with torch.inference_mode():
+        runner.alg.compute_returns(obs)  # the rollout's values are computed here (policies.batched_values)
     runner.alg.update()
     update_s = time.perf_counter() - t
     n, sub = env.num_envs, env.sim.decimation
@@ -115,7 +117,7 @@ def main(cfg: DictConfig, out: Path) -> dict:
     print(f"  collection (env + policy) {collect:9.0f} env steps/s   ratio collection/raw = {collect / raw:.3f}")
     print(f"  (raw Batch.step standing at constant controls: {standing:.0f} env steps/s; "
           f"collection/that = {collect / standing:.3f})")
-    print(f"  PPO update                {update_s:9.3f} s per iteration ({n * steps} samples); "
+    print(f"  PPO update (with returns) {update_s:9.3f} s per iteration ({n * steps} samples); "
           f"collection {n * steps / collect:.3f} s")
     results = {"robot": graph.name, "num_envs": n, "raw_env_steps_per_s": raw, "raw_physics_steps_per_s": raw * sub,
                "collection_env_steps_per_s": collect, "ratio": collect / raw, "ppo_update_s": update_s,
