@@ -10,15 +10,17 @@ height_cm: 4.8       # Learning Locomotion Phase I obstacle height
 seed: 0              # board seed ("A" boards); other seeds are unseen boards
 duration_s: 20.0     # of the tour
 episodes: 5          # per member of the held-out target (s2r eval's tables take 10-20)
-methods: [dr, sysid, adaptive]   # the learned methods of the held-out table ([] : the trot alone)
+methods: [dr, sysid, adaptive, perceptive]   # the learned methods of the held-out table ([] : the trot alone)
 checkpoints: checkpoints/demo    # shipped policies: <checkpoints>/<robot>/<method> (relative to the project root)
-retrain: false       # true: train the methods here (about 15 minutes on 2 cores) instead of loading the shipped ones
+retrain: false       # true: train the methods here (about 15 minutes on 2 cores, and an hour for perceptive) instead of loading the shipped ones
 train_iterations: 200           # dr and sysid PPO iterations when training
 train_dr: littledog
 sysid: true          # record the target robot and identify it (the sysid method trains around it)
 sysid_windows: 16    # windows of 0.5 s the identification fits (s2r sysid's default: 48)
 adapt_iterations: 200           # RMA teacher (adapt=rma) iterations when training
 adapt_student_iterations: 150   # its adaptation module (phase 2)
+perceptive_overrides: [preset=perceptive, task.gait_prior=terrain_trot]   # the perceptive method's training
+perceptive_iterations: 1250     # its PPO iterations: the preset's 60 minutes on 2 idle cores
 residual: true       # fit and score a residual on target logs (about 2 minutes)
 train_overrides: [num_envs=256, eval_every=20, eval_episodes=10, torch_update_threads=null]   # the shipped checkpoints' settings
 nthread: null

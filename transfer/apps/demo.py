@@ -9,7 +9,9 @@
 2. The learned methods (`methods`): `dr`, PPO with DR (`train_dr`) on the walk task;
    `sysid`, PPO under `dr=from_sysid` around the identification of step 3; `adaptive`,
    `s2r train adapt=rma` (a privileged teacher and the student that infers the latent
-   from proprioceptive history). Their small checkpoints are shipped
+   from proprioceptive history); `perceptive`, `s2r train preset=perceptive` on the trot
+   on the map (`perceptive_overrides`: the height scan, perception DR, the terrain
+   curriculum; an hour on 2 cores). Their small checkpoints are shipped
    (`checkpoints/demo/<robot>/<method>`, each with the command, config, seed and code
    revision that made it); `retrain=true` (or a robot with none shipped) trains them here
    for fixed iteration counts, so the same seed gives the same policies on any machine,
@@ -109,7 +111,11 @@ def main(cfg: DictConfig, out: Path) -> dict:
         "adaptive": (out / "policy_adaptive", [
             f"dr={cfg.train_dr}", "adapt=rma", f"max_iterations={cfg.adapt_iterations}",
             f"adapt.student.iterations={cfg.adapt_student_iterations}", f"adapt.student.time_budget_s={UNBOUNDED_S}"]),
+        # the preset's own settings (512 envs, its checks), stopped on iterations instead of its hour
+        "perceptive": (out / "policy_perceptive", [*cfg.perceptive_overrides,
+                                                   f"max_iterations={cfg.perceptive_iterations}"]),
     }
+    own_settings = {"perceptive"}  # trainings that skip the demo's train_overrides
     phase("the learned methods: " + ("shipped checkpoints" if use_shipped else "training them"))
     if use_shipped:
         print(f"policies: shipped in {shipped} (made by `s2r demo retrain=true`; see made_by.json)")
@@ -123,7 +129,7 @@ def main(cfg: DictConfig, out: Path) -> dict:
                              "commit": info.get("revision", {}).get("commit")}
             methods.append(from_run(shipped / name, target, name))
             continue
-        trained[name] = _train(cfg, run_dir, extra)
+        trained[name] = _train(cfg, run_dir, extra, base=[] if name in own_settings else list(cfg.train_overrides))
         ship_run(run_dir, out / "checkpoints" / name,
                  {"command": "s2r demo retrain=true", "method": name, "seed": int(cfg.seed), "overrides": extra})
         methods.append(from_run(run_dir, target, name))
@@ -195,14 +201,14 @@ def _shipped_dir(cfg: DictConfig, robot: str) -> Path:
     return (root if root.is_absolute() else PROJECT_ROOT / root) / robot
 
 
-def _train(cfg: DictConfig, run_dir: Path, extra: list[str]) -> dict:
-    """A training run of fixed iterations (the `train` config, the demo's overrides, then extra) into run_dir."""
+def _train(cfg: DictConfig, run_dir: Path, extra: list[str], base: list[str]) -> dict:
+    """A training run of fixed iterations (the `train` config, base overrides, then extra) into run_dir."""
 
     from policies.train_job import train_run
 
     run_dir.mkdir(parents=True, exist_ok=True)
     overrides = [f"robot={cfg.robot.name}", f"time_budget_s={UNBOUNDED_S}", f"seed={cfg.seed}",
-                 *cfg.train_overrides, *extra]
+                 *base, *extra]
     train_cfg = compose("train", overrides)
     train_cfg.set = cfg.get("set")
     print(f"\ntraining a {cfg.robot.name} policy ({' '.join(extra)}) for {train_cfg.max_iterations} iterations")
