@@ -63,6 +63,7 @@ RULES: dict[str, Rule] = {
     "heldout_target": Rule("str", optional=True, what="a target name; null: none"),
     "adapt_iterations": Rule("int", 0, 10**9, what="learning iterations"),
     "adapt_student_iterations": Rule("int", 0, 10**9, what="learning iterations"),
+    "perceptive_iterations": Rule("int", 0, 10**9, what="learning iterations"),
     "repeats": Rule("int", 1, 1000),
     "steps": Rule("int", 1, 10**9, what="env steps"),
     "samples": Rule("int", 1, 10**9, what="draws"),
@@ -107,8 +108,8 @@ RULES: dict[str, Rule] = {
     "logs": Rule("paths"),
     "peer": Rule("str", optional=True, what="null: none; gymnasium"),
     # lists
-    **dict.fromkeys(["targets", "boards", "params", "walk_command", "train_overrides", "map_offsets_cm",
-                     "latencies_ms"], _LIST),
+    **dict.fromkeys(["targets", "boards", "params", "walk_command", "train_overrides", "perceptive_overrides",
+                     "map_offsets_cm", "latencies_ms"], _LIST),
     # mappings: config groups and blocks of settings
     "set": Rule("mapping", optional=True, what="of Params: set={body/trunk/mass:3.5}"),
     **dict.fromkeys(["methods", "runs", "bounds"], Rule("mapping", optional=True)),
