@@ -9,8 +9,11 @@ of the target, one Sim of `--episodes` environments on its board, recorded by
 every row: the simulation and controller alone), the log without the 3D channels
 (`foxglove_3d=False`) and with them. Runs alternate, median of `--repeats`, as wall time
 and as the process's CPU time (all its threads), which other jobs on a shared machine
-disturb less; the time spent inside the 3D code (scene, attachments, transforms) is also
-summed by wrapping it.
+disturb less; the time spent inside the 3D code (scene, attachments, transforms) and
+inside the writer's methods is also summed by wrapping them. The writer's share (its
+time over the rest of the same run) is what the log adds to the recording's thread,
+measured within each run, so the machine's speed drifting between runs (±15 % on the
+2-core machine) does not enter it.
 """
 
 from __future__ import annotations
@@ -85,31 +88,35 @@ def main() -> None:
     args = parser.parse_args()
     full = Target.from_config(OmegaConf.load(CONFIGS / "target" / "littledog_b.yaml"))
     target = Target(full.name, full.robot, full.members[: args.members], perturbation=full.perturbation)
-    inside = [0.0]
+    inside = [0.0]  # in the 3D code
+    in_writer = [0.0]  # in LogWriter's methods: all the log adds to the recording's thread
 
-    def timed(fn):
+    def timed(fn, acc):
         def wrapper(*a, **k):
             start = time.perf_counter()
             try:
                 return fn(*a, **k)
             finally:
-                inside[0] += time.perf_counter() - start
+                acc[0] += time.perf_counter() - start
         return wrapper
 
-    log_3d.Scene3D.__init__ = timed(log_3d.Scene3D.__init__)  # type: ignore[method-assign]
-    log_3d.Scene3D.add_episode = timed(log_3d.Scene3D.add_episode)  # type: ignore[method-assign]
-    log_3d.Scene3D.write = timed(log_3d.Scene3D.write)  # type: ignore[method-assign]
+    log_3d.Scene3D.__init__ = timed(log_3d.Scene3D.__init__, inside)  # type: ignore[method-assign]
+    log_3d.Scene3D.add_episode = timed(log_3d.Scene3D.add_episode, inside)  # type: ignore[method-assign]
+    log_3d.Scene3D.write = timed(log_3d.Scene3D.write, inside)  # type: ignore[method-assign]
+    for method in ("begin_episode", "add_model", "append", "end_episode", "close"):
+        setattr(LogWriter, method, timed(getattr(LogWriter, method), in_writer))
     times: dict[str, list[float]] = defaultdict(list)
     cpu: dict[str, list[float]] = defaultdict(list)
     sizes: dict[str, float] = {}
     in_3d: list[float] = []
+    writer_share: dict[str, list[float]] = defaultdict(list)  # time in the writer / time outside it, per run
     with tempfile.TemporaryDirectory() as tmp:
         with LogWriter(Path(tmp) / "warm.mcap") as w:  # imports and first compiles, outside the timings
             rollout(target, 1, 0.1, w)
         for r in range(args.repeats):
             for name in ("simulation only", "log, 3D off", "log, 3D on"):
                 path = Path(tmp) / f"{r}.mcap"
-                inside[0] = 0.0
+                inside[0] = in_writer[0] = 0.0
                 start, start_cpu = time.perf_counter(), time.process_time()
                 if name == "simulation only":
                     rollout(target, args.episodes, args.seconds, NullWriter())
@@ -118,6 +125,8 @@ def main() -> None:
                         rollout(target, args.episodes, args.seconds, w)
                     sizes[name] = path.stat().st_size / 1e6
                 times[name].append(time.perf_counter() - start)
+                if name != "simulation only":
+                    writer_share[name].append(in_writer[0] / (times[name][-1] - in_writer[0]))
                 cpu[name].append(time.process_time() - start_cpu)
                 if name.endswith("on"):
                     in_3d.append(inside[0])
@@ -134,6 +143,9 @@ def main() -> None:
         print(f"{name:18s} {' '.join(cols)} {size}")
     spent, sim = statistics.median(in_3d), statistics.median(times["simulation only"])
     print(f"wall time inside the 3D code: {spent:.2f} s = {100 * spent / sim:.1f}% of the simulation alone")
+    for name, shares in writer_share.items():
+        print(f"{name}: time inside LogWriter / the rest of the same run {100 * statistics.median(shares):+.1f}% "
+              f"(runs {', '.join(f'{100 * x:.1f}' for x in shares)})")
 
 
 if __name__ == "__main__":

@@ -48,9 +48,9 @@ def simulate(episodes: int, seconds: float, tmp: Path) -> list[Episode]:
 
 def s2r_write(path: Path, eps: list[Episode], per_step: bool, **options) -> None:
     if not per_step:
-        write_log(path, eps, **options)
+        write_log(path, eps, overwrite=True, **options)  # each repeat writes the same file again
         return
-    with LogWriter(path, **options) as w:
+    with LogWriter(path, overwrite=True, **options) as w:
         ids = [w.begin_episode(e.meta) for e in eps]
         for t in range(max(e.steps for e in eps)):
             for k, e in zip(ids, eps):

@@ -10,7 +10,6 @@ from the reader under test.
 from __future__ import annotations
 
 import io
-import json
 import os
 import signal
 import subprocess
@@ -20,6 +19,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from google.protobuf import descriptor_pool, message_factory
+from google.protobuf.descriptor_pb2 import FileDescriptorSet
 from mcap.data_stream import ReadDataStream
 from mcap.exceptions import McapError
 from mcap.reader import make_reader
@@ -28,6 +29,7 @@ from mcap.stream_reader import breakup_chunk
 
 from robots.errors import UserError
 from transfer.excitation import ExcitationController, fixed_base
+from transfer.log_view import field_names
 from transfer.logs import LogWriter, read_log, write_log
 from transfer.rollouts import Episode, EpisodeMeta
 
@@ -92,15 +94,40 @@ def test_files_written_are_valid_mcap_with_foxglove_channels(tmp_path):
     path = write_log(tmp_path / "a.mcap", episodes(1), columns=[{"qpos": QPOS}])
     with path.open("rb") as f:
         messages = list(make_reader(f, validate_crcs=True).iter_messages(topics=["/s2r/ep0000/state"]))
-    assert {(s.name, s.encoding, ch.message_encoding) for s, ch, _ in messages} == {("s2r.State", "jsonschema", "json")}
+    assert {(s.name, s.encoding, ch.message_encoding) for s, ch, _ in messages} == {("s2r.State", "protobuf", "protobuf")}
     assert len(messages) == 175  # 350 rows at 100 Hz, viewed at 50 Hz
-    state = json.loads(messages[1][2].data)
+    pool = descriptor_pool.DescriptorPool()
+    for file in FileDescriptorSet.FromString(messages[0][0].data).file:
+        pool.Add(file)
+    cls = message_factory.GetMessageClass(pool.FindMessageTypeByName("s2r.State"))
     ref = episodes(1)[0].signals
-    assert set(state) == {"t", "base", "q", "ctrl", "tau", "contact"} and state["t"] == 0.02
-    assert state["q"]["j0"] == round(float(ref["qpos"][2, 7]), 4) and "root.x" not in state["q"]
-    assert state["base"]["z"] == round(float(ref["qpos"][2, 2]), 4) and state["contact"]["contacts[1]"] == ref["contacts"][2, 1]
-    schema = json.loads(messages[0][0].data)
-    assert set(schema["properties"]["q"]["properties"]) == set(QPOS[7:])
+    for k in (0, 1, 174):
+        state = cls.FromString(messages[k][2].data)
+        row = 2 * k
+        assert state.t == ref["time"][row] and messages[k][2].log_time == round(ref["time"][row] * 1e9)
+        # the bulk channel's float32 values, exactly
+        assert state.q.j0 == np.float32(ref["qpos"][row, 7]) and state.base.z == np.float32(ref["qpos"][row, 2])
+        assert state.contact.contacts_1_ == ref["contacts"][row, 1]
+    fields = {f.name for f in pool.FindMessageTypeByName("s2r.State.Q").fields}
+    assert fields == set(QPOS[7:]) and "root_x" not in fields
+
+
+def test_view_field_names_are_protobuf_identifiers():
+    assert field_names(["FL_knee", "qpos[3]", "3rd", "a.b", "a_b", ""]) == ["FL_knee", "qpos_3_", "c_3rd", "a_b", "a_b_2", "c_"]
+
+
+def test_view_messages_carry_nan_and_zero(tmp_path):
+    eps = episodes(1)
+    eps[0].signals["qpos"][4, 8] = np.nan
+    eps[0].signals["qpos"][4, 9] = 0.0
+    path = write_log(tmp_path / "a.mcap", eps, columns=[{"qpos": QPOS}])
+    with path.open("rb") as f:
+        (schema, _, msg), = [m for m in make_reader(f).iter_messages(topics=["/s2r/ep0000/state"]) if m[2].log_time == round(eps[0].signals["time"][4] * 1e9)]
+    pool = descriptor_pool.DescriptorPool()
+    for file in FileDescriptorSet.FromString(schema.data).file:
+        pool.Add(file)
+    state = message_factory.GetMessageClass(pool.FindMessageTypeByName("s2r.State")).FromString(msg.data)
+    assert np.isnan(state.q.j1) and state.q.j2 == 0.0 and state.HasField("ctrl")
 
 
 def test_file_cut_inside_its_header_is_a_clear_error(tmp_path):

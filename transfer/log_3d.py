@@ -17,7 +17,7 @@ What a log holds (all beside the bulk channel, which does not change):
 - `/s2r/scene` (`foxglove.SceneUpdate`, protobuf): per model, once, an entity `m<s>/world`
   with the world body's geoms (the board); per episode, at its first row, an entity per
   other body, `epNNNN/<body>` (transfer.foxglove_scene).
-- `/s2r/tf` (`foxglove.FrameTransforms`, protobuf): per episode and view row (the JSON
+- `/s2r/tf` (`foxglove.FrameTransforms`, protobuf): per episode and view row (the plot
   view's rate), one transform per body: `m<s>/world` from `world`, every other body
   `epNNNN/<body>` from `m<s>/world`. Model s's board is drawn `s` slots along +y
   (`LAYOUT_GAP_M` between boards) so that the members of a target lie side by side; the

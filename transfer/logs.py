@@ -15,8 +15,9 @@ Layout (docs/log_schema.md has the full schema, for converting a real robot's lo
   (`float_dtype`), `time` float64, integer signals kept. One block per `flush_every_s` of
   data, and every block ends its MCAP chunk and is flushed to the OS: a killed writer
   loses at most the block it was filling (default 1 s of data).
-- `/s2r/epNNNN/state` (JSON, jsonschema) at `view_hz`: base pose, joint positions,
-  commands, torques and contacts by name, for Foxglove's plots. Readers here skip it.
+- `/s2r/epNNNN/state` (protobuf `s2r.State`, transfer.log_view) at `view_hz`: base pose,
+  joint positions, commands, torques and contacts by name, for Foxglove's plots. Readers
+  here skip it.
 - With `foxglove_3d` (default) and a model per episode (`add_model`): the model as an MJB
   attachment, `/s2r/scene` (`foxglove.SceneUpdate`: the board and every body's geoms) and
   `/s2r/tf` (`foxglove.FrameTransforms`, a frame per body) at `view_hz`, so Foxglove's 3D
@@ -34,9 +35,9 @@ recovered and lost. Arrays come back in their stored dtype (float32 by default).
 
 Why this encoding (docs/log_schema.md, benchmarks/bench_logs.py): float32 blocks read at
 0.4–1.5 M steps/s and write at 0.4–0.7 M, 20–60× one JSON message per step, in files 2.6×
-smaller. The view costs most of the writer's time (mcap spends ~15 µs a message) and 40%
-of the file; `view_hz=0` drops it. Memory: the writer holds one block per open episode;
-the reader holds the file's bulk payloads until it returns the arrays.
+smaller. The view costs most of the writer's time (mcap spends ~8 µs a message, writing and
+compressing it) and 30% of the file; `view_hz=0` drops it. Memory: the writer holds one
+block per open episode; the reader holds the file's bulk payloads until it returns the arrays.
 """
 
 from __future__ import annotations
@@ -57,6 +58,7 @@ import numpy as np
 from robots.errors import UserError
 from transfer import log_salvage as salvage
 from transfer.log_salvage import BadRecord, EpisodeInfo, record_crc
+from transfer.log_view import StateView
 from transfer.rollouts import REQUIRED_SIGNALS, Episode, EpisodeMeta
 
 if TYPE_CHECKING:
@@ -81,7 +83,7 @@ class _Open:
     columns: dict[str, list[str]]
     layout: list[dict] | None = None
     channel: int = 0
-    view: View | None = None
+    view: StateView | None = None
     buffers: dict[str, list[np.ndarray]] = dataclasses.field(default_factory=dict)
     poses: list[np.ndarray] = dataclasses.field(default_factory=list)  # rows' body poses, for the 3D view
     buffered: int = 0
@@ -106,7 +108,7 @@ class LogWriter:
         overwrite: replace an existing file at path (else UserError).
         float_dtype: storage dtype of float signals (`time` is always float64).
         flush_every_s: data per block and chunk [s of episode time]; the most a kill loses.
-        view_hz: rate of the Foxglove JSON channels and 3D transforms (0: none).
+        view_hz: rate of the Foxglove plot channels and 3D transforms (0: none).
         foxglove_3d: write the 3D channels and model attachments for episodes given a model.
         compression: chunk compression, "zstd", "lz4" or "none".
     """
@@ -272,7 +274,7 @@ class LogWriter:
         ep.channel = self.mcap.register_channel(f"{topic}/bulk", BLOCK_ENCODING, 0, {"episode": str(ep.index)})
         if self.view_hz > 0:
             every = max(1, int(round(1.0 / (self.view_hz * ep.meta.control_dt_s))))
-            ep.view = View(self.mcap, topic, ep.columns, every)
+            ep.view = StateView(self.mcap, topic, ep.columns, every)
         record = {
             "episode": str(ep.index), "channel": str(ep.channel),
             "meta": json.dumps(dataclasses.asdict(ep.meta), default=_jsonable),
@@ -314,63 +316,6 @@ class LogWriter:
         ep.buffered -= start
         ep.buffers = {k: [v[start:]] for k, v in data.items()}
         ep.poses = [] if poses is None else [poses[start:]]
-
-
-FREE_SUFFIXES = (".x", ".y", ".z", ".qw", ".qx", ".qy", ".qz")  # qpos columns of a free joint
-VIEW_DECIMALS = 4  # 0.1 mrad, 0.1 mm: finer than any plot shows; JSON digits cost bytes and time
-_VIEWED = {"qpos": "q", "ctrl": "ctrl", "actuator_force": "tau", "contacts": "contact"}
-
-
-class View:
-    """The Foxglove channel of one episode: `<topic>/state`, JSON with a jsonschema.
-
-    Every `every`-th row: time `t`, the base pose (`base`: x y z qw qx qy qz, if qpos has a
-    free joint), joint positions (`q`), commands (`ctrl`), torques (`tau`) and contacts
-    (`contact`) by column name, to `VIEW_DECIMALS`; non-finite values are written as 0
-    (JSON has no NaN; the bulk channel keeps the truth). One message per row, because
-    mcap's per-message cost (~15 µs) dominates; a template, because json.dumps is slower.
-    """
-
-    def __init__(self, mcap, topic: str, columns: dict[str, list[str]], every: int):
-        self.mcap, self.every = mcap, every
-        q = columns.get("qpos", [])
-        free = next((i for i in range(len(q) - 6)
-                     if q[i].endswith(".x") and q[i : i + 7] == [q[i][:-2] + s for s in FREE_SUFFIXES]), None)
-        groups = {} if free is None else {"base": ("qpos", [(free + k, s[1:]) for k, s in enumerate(FREE_SUFFIXES)])}
-        skip = set() if free is None else set(range(free, free + 7))
-        for sig, key in _VIEWED.items():
-            if sig in columns:
-                groups[key] = (sig, [(j, c) for j, c in enumerate(columns[sig]) if sig != "qpos" or j not in skip])
-        self.picks = [(sig, np.array([j for j, _ in cols], dtype=int)) for sig, cols in groups.values()]
-        number = f"%.{VIEW_DECIMALS}f"
-
-        def key_of(name: str) -> str:  # a JSON string, safe inside a %-template
-            return json.dumps(name).replace("%", "%%") + ":"
-
-        parts = [key_of(key) + "{" + ",".join(key_of(c) + ("%d" if sig == "contacts" else number) for _, c in cols) + "}"
-                 for key, (sig, cols) in groups.items()]
-        self.template = '{"t":%.6f' + "".join("," + p for p in parts) + "}"
-        props = {key: {"type": "object", "properties": {c: {"type": "number"} for _, c in cols}}
-                 for key, (_, cols) in groups.items()}
-        schema = {"type": "object", "properties": {"t": {"type": "number"}, **props}}
-        sid = mcap.register_schema("s2r.State", "jsonschema", json.dumps(schema).encode())
-        self.channel = mcap.register_channel(f"{topic}/state", "json", sid)
-
-    def rows(self, first_row: int, n: int) -> np.ndarray:
-        """Which of n rows from first_row are viewed: those whose row numbers are multiples of every."""
-        return np.arange(-first_row % self.every, n, self.every)
-
-    def write(self, first_row: int, signals: Mapping[str, np.ndarray]) -> None:
-        """Rows of signals whose row numbers (from first_row) are multiples of every."""
-        time_s = np.asarray(signals["time"], dtype=float)
-        rows = self.rows(first_row, len(time_s))
-        if not len(rows):
-            return
-        values = np.concatenate([np.asarray(signals[sig], dtype=float)[rows][:, cols] for sig, cols in self.picks], axis=1)
-        values = np.nan_to_num(values, nan=0.0, posinf=0.0, neginf=0.0)
-        for t, row in zip(time_s[rows].tolist(), values.tolist()):
-            ns = int(round(t * 1e9))
-            self.mcap.add_message(self.channel, log_time=ns, publish_time=ns, data=(self.template % (t, *row)).encode())
 
 
 def write_log(path: str | Path, episodes: Sequence[Episode], recording: Sequence[Mapping] | None = None,

@@ -29,7 +29,8 @@ import numpy as np
 
 from robots.graph import BodyGraph
 from transfer.excitation import EditedGraph
-from transfer.logs import FREE_SUFFIXES, LogWriter
+from transfer.log_view import FREE_SUFFIXES
+from transfer.logs import LogWriter
 from transfer.rollouts import Episode, EpisodeMeta
 from transfer.sim import Sim
 from transfer.spatial import noisy_qpos

@@ -5,7 +5,7 @@
 
 Prints the robot, episode count and durations, targets and controllers, the signals
 with their widths and dtypes, the rates, the Params recorded as truth, the Foxglove
-channels (the JSON plots and, if recorded, the 3D scene), the file size and chunk count, and — for a file cut off mid-write or with bad chunks — what was recovered
+channels (the plots and, if recorded, the 3D scene), the file size and chunk count, and — for a file cut off mid-write or with bad chunks — what was recovered
 and what was lost. A file that is not MCAP, or an MCAP file of another program, is a
 one-line error (exit 1).
 """
