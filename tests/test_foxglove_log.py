@@ -245,3 +245,26 @@ def test_every_geom_kind_and_only_visible_geoms():
     mesh = body.triangles[0]
     assert len(mesh.points) == model.mesh_vertnum[0] and len(mesh.indices) == 3 * model.mesh_facenum[0]
     np.testing.assert_allclose([[p.x, p.y, p.z] for p in mesh.points], model.mesh_vert, atol=1e-6)
+
+
+def test_frame_encoder_writes_what_protobuf_serializes():
+    from foxglove_schemas_protobuf.FrameTransform_pb2 import FrameTransform
+
+    from transfer.log_3d import FrameEncoder
+
+    rng = np.random.default_rng(3)
+    parents, children = ["world", "m0/world", "m0/world"], ["m0/world", "ep0000/trunk", "ep0000/FL_hip"]
+    # timestamps whose varints differ in length (seconds 1 to 3 bytes, nanos 1 to 5), all non-zero:
+    # proto3 leaves zero fields out, the encoder writes every field
+    ns = np.array([1_000_000_001, 130 * 10**9 + 5, 20_000 * 10**9 + 999_999_999, 7 * 10**9 + 300])
+    poses = rng.uniform(0.1, 1.0, (len(ns), 3, 7))
+    encoded = FrameEncoder(parents, children).encode(ns, poses)
+    for t, pose, data in zip(ns.tolist(), poses, encoded):
+        msg = FrameTransforms()
+        for p, c, (x, y, z, qw, qx, qy, qz) in zip(parents, children, pose):
+            f = FrameTransform(parent_frame_id=p, child_frame_id=c)
+            f.timestamp.seconds, f.timestamp.nanos = divmod(t, 10**9)
+            f.translation.x, f.translation.y, f.translation.z = x, y, z
+            f.rotation.x, f.rotation.y, f.rotation.z, f.rotation.w = qx, qy, qz, qw
+            msg.transforms.append(f)
+        assert data == msg.SerializeToString()
