@@ -4,7 +4,7 @@ defaults:
   - override dr: none
   - _self_
 
-repeats: 3                 # set= (of train.yaml) pins Params in both envs and the walking checks
+repeats: 10                # paired collections and replays of one iteration each; set= (of train.yaml) pins Params in both envs and the walking checks
 time_to_walk: true
 hydra:
   run:

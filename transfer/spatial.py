@@ -8,16 +8,23 @@ import numpy as np
 def quat_to_mat(q: np.ndarray) -> np.ndarray:
     """(n, 4) unit quaternions wxyz -> (n, 3, 3) rotation matrices (body to world)."""
     w, x, y, z = q[:, 0], q[:, 1], q[:, 2], q[:, 3]
-    return np.stack([
-        np.stack([1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)], -1),
-        np.stack([2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)], -1),
-        np.stack([2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)], -1),
-    ], axis=1)
+    xx, yy, zz = x * x, y * y, z * z
+    xy, xz, yz, wx, wy, wz = x * y, x * z, y * z, w * x, w * y, w * z
+    out = np.empty((len(q), 3, 3), dtype=np.result_type(q, 1.0))
+    out[:, 0, 0], out[:, 0, 1], out[:, 0, 2] = 1 - 2 * (yy + zz), 2 * (xy - wz), 2 * (xz + wy)
+    out[:, 1, 0], out[:, 1, 1], out[:, 1, 2] = 2 * (xy + wz), 1 - 2 * (xx + zz), 2 * (yz - wx)
+    out[:, 2, 0], out[:, 2, 1], out[:, 2, 2] = 2 * (xz - wy), 2 * (yz + wx), 1 - 2 * (xx + yy)
+    return out
 
 
 def rotate_inverse(q: np.ndarray, v: np.ndarray) -> np.ndarray:
     """World vectors v (n, 3) expressed in the body frames of q (n, 4): Rᵀ v."""
-    return np.einsum("nji,nj->ni", quat_to_mat(q), v)
+    return inverse_rotated(quat_to_mat(q), v)
+
+
+def inverse_rotated(mat: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """World vectors v (n, 3) in the body frames of rotation matrices mat (n, 3, 3): Rᵀ v."""
+    return np.einsum("nji,nj->ni", mat, v)
 
 
 def yaw(q: np.ndarray) -> np.ndarray:

@@ -14,7 +14,9 @@ nominal walking criterion holds (≥ 7.2 cm/s for 20 s without falling in ≥ 90
 nominal episodes) or `time_budget_s` runs out. Prints everything and the ratio
 collection ÷ raw (what the env and the policy add to the physics); for context also
 raw stepping of the standing robot at constant controls (`raw_standing_*`), which the
-walking physics costs more than. results.json: `ratio`, `time_to_walk_s` and the rest.
+walking physics costs more than. The ratio is the median over `repeats` of each
+collection's throughput over its own replay's, measured right after it. results.json:
+`ratio`, `ratio_repeats`, `time_to_walk_s` and the rest.
 """
 
 from __future__ import annotations
@@ -97,6 +99,10 @@ def main(cfg: DictConfig, out: Path) -> dict:
         raw_sps.append(_replay(twin, ctrls, env.sim.decimation))
         stand_sps.append(_standing(env, steps))
     raw, collect, standing = (float(np.median(v)) for v in (raw_sps, col_sps, stand_sps))
+    # each repeat's collection over the replay of its own set-points, right after it: the
+    # machine's speed drifts between repeats, less within one
+    paired = np.array(col_sps) / np.array(raw_sps)
+    ratio = float(np.median(paired))
     # one full iteration's rollout, then time the update alone
     with quiet(out), torch.inference_mode():
         obs = env.get_observations()
@@ -114,13 +120,15 @@ def main(cfg: DictConfig, out: Path) -> dict:
           f"{steps} steps per env per iteration:")
     print(f"  raw Batch.step            {raw:9.0f} env steps/s ({raw * sub:9.0f} physics steps/s), "
           f"the collection's physics replayed")
-    print(f"  collection (env + policy) {collect:9.0f} env steps/s   ratio collection/raw = {collect / raw:.3f}")
+    print(f"  collection (env + policy) {collect:9.0f} env steps/s   ratio collection/raw = {ratio:.3f} "
+          f"(median of {len(paired)} paired repeats, {paired.min():.3f}-{paired.max():.3f})")
     print(f"  (raw Batch.step standing at constant controls: {standing:.0f} env steps/s; "
           f"collection/that = {collect / standing:.3f})")
     print(f"  PPO update (with returns) {update_s:9.3f} s per iteration ({n * steps} samples); "
           f"collection {n * steps / collect:.3f} s")
     results = {"robot": graph.name, "num_envs": n, "raw_env_steps_per_s": raw, "raw_physics_steps_per_s": raw * sub,
-               "collection_env_steps_per_s": collect, "ratio": collect / raw, "ppo_update_s": update_s,
+               "collection_env_steps_per_s": collect, "ratio": ratio,
+               "ratio_repeats": paired.tolist(), "ppo_update_s": update_s,
                "raw_standing_env_steps_per_s": standing, "collection_over_raw_standing": collect / standing,
                "collection_s_per_iteration": n * steps / collect, "time_to_walk_s": None,
                "set": read_set(env.sim, parameter_set(cfg))}

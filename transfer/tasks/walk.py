@@ -57,7 +57,7 @@ import mujoco
 import numpy as np
 
 from robots.graph import NOMINAL_KEY, BodyGraph
-from transfer.spatial import rotate_inverse, yaw
+from transfer.spatial import inverse_rotated, quat_to_mat, yaw
 
 GAIT_PRIORS = ("trot", "terrain_trot", "none")
 """task.gait_prior: the trot generator, the trot on the map (`transfer.controllers.terrain_trot`), or none."""
@@ -255,11 +255,11 @@ class WalkLayout:
 def proprio(layout: WalkLayout, qpos: np.ndarray, qvel: np.ndarray, ground_z: np.ndarray | float = 0.0) -> Proprio:
     """The base and joint state from MuJoCo's qpos/qvel; height is above ground_z [m]."""
     quat = qpos[:, layout.base_qpos + 3 : layout.base_qpos + 7]
-    down = np.broadcast_to(np.array([0.0, 0.0, -1.0]), (len(qpos), 3))
+    mat = quat_to_mat(quat)
     return Proprio(
-        lin_vel=rotate_inverse(quat, qvel[:, layout.base_dof : layout.base_dof + 3]),
+        lin_vel=inverse_rotated(mat, qvel[:, layout.base_dof : layout.base_dof + 3]),
         ang_vel=qvel[:, layout.base_dof + 3 : layout.base_dof + 6].copy(),  # MuJoCo: body frame
-        gravity=rotate_inverse(quat, down),
+        gravity=-mat[:, 2, :],  # Rᵀ (0, 0, -1): the world's down in the body frame
         joint_pos=qpos[:, layout.joint_qpos] - layout.nominal_joint_pos,
         joint_vel=qvel[:, layout.joint_dof].copy(),
         height=qpos[:, layout.base_qpos + 2] - ground_z,
