@@ -95,12 +95,14 @@ class StateView:
         template = bytearray(tag(1, _DOUBLE) + bytes(8))
         slots = [1]  # where each double's 8 bytes start, in value order: t, then the groups'
         for number, (_, cols, _) in enumerate(groups.values(), start=2):
-            body = bytearray()
+            body, at = bytearray(), []
             for k in range(1, len(cols) + 1):
                 body += tag(k, _DOUBLE)
-                slots.append(len(template) + len(tag(number, _LENGTH)) + len(varint(9 * len(cols))) + len(body))
+                at.append(len(body))
                 body += bytes(8)
-            template += tag(number, _LENGTH) + varint(len(body)) + body
+            head = tag(number, _LENGTH) + varint(len(body))
+            slots += [len(template) + len(head) + a for a in at]
+            template += head + body
         self._template = np.frombuffer(bytes(template), np.uint8)
         self._columns = (np.asarray(slots)[:, None] + np.arange(8)).ravel()
         sid = mcap.register_schema(SCHEMA, "protobuf", schema_data(groups))
