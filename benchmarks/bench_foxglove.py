@@ -85,6 +85,7 @@ def main() -> None:
     parser.add_argument("--episodes", type=int, default=8)
     parser.add_argument("--seconds", type=float, default=10.0)
     parser.add_argument("--repeats", type=int, default=3)
+    parser.add_argument("--compression", default="zstd", help="the logs' chunk compression: zstd (default), lz4, none")
     args = parser.parse_args()
     full = Target.from_config(OmegaConf.load(CONFIGS / "target" / "littledog_b.yaml"))
     target = Target(full.name, full.robot, full.members[: args.members], perturbation=full.perturbation)
@@ -121,7 +122,8 @@ def main() -> None:
                 if name == "simulation only":
                     rollout(target, args.episodes, args.seconds, NullWriter())
                 else:
-                    with LogWriter(path, foxglove_3d=name.endswith("on"), overwrite=True) as w:
+                    with LogWriter(path, foxglove_3d=name.endswith("on"), overwrite=True,
+                                   compression=args.compression) as w:
                         rollout(target, args.episodes, args.seconds, w)
                     sizes[name] = path.stat().st_size / 1e6
                 times[name].append(time.perf_counter() - start)
@@ -131,7 +133,7 @@ def main() -> None:
                 if name.endswith("on"):
                     in_3d.append(inside[0])
     print(f"littledog trot, {len(target.members)} member(s) x {args.episodes} episodes x {args.seconds:g} s, "
-          f"median of {args.repeats}")
+          f"{args.compression} chunks, median of {args.repeats}")
     print(f"{'writer':18s} {'wall s':>8s} {'vs sim':>8s} {'vs 3D off':>10s} {'CPU s':>8s} {'vs sim':>8s} "
           f"{'vs 3D off':>10s} {'file MB':>8s}")
     for name in times:

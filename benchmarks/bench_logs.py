@@ -104,29 +104,30 @@ def main() -> None:
               f"({eps[0].signals['qpos'].shape[1]} qpos, {eps[0].signals['qvel'].shape[1]} qvel, "
               f"{eps[0].signals['ctrl'].shape[1]} ctrl, ...)")
         cases = [
-            ("s2r float32 zstd, whole episodes, no view", False, {"view_hz": 0}),
-            ("s2r float32 zstd, whole episodes, view 50 Hz", False, {}),
-            ("s2r float32 zstd, per-step append, no view", True, {"view_hz": 0}),
-            ("s2r float32 zstd, per-step append, view 50 Hz", True, {}),
-            ("s2r float32 lz4, whole episodes, no view", False, {"view_hz": 0, "compression": "lz4"}),
-            ("s2r float32 lz4, whole episodes, view 50 Hz", False, {"compression": "lz4"}),
+            ("s2r float32 lz4, whole episodes, no view", False, {"view_hz": 0}),
+            ("s2r float32 lz4, whole episodes, view 50 Hz (default)", False, {}),
+            ("s2r float32 lz4, per-step append, no view", True, {"view_hz": 0}),
+            ("s2r float32 lz4, per-step append, view 50 Hz", True, {}),
+            ("s2r float32 zstd, whole episodes, no view", False, {"view_hz": 0, "compression": "zstd"}),
+            ("s2r float32 zstd, whole episodes, view 50 Hz", False, {"compression": "zstd"}),
             ("s2r float32 none, whole episodes, no view", False, {"view_hz": 0, "compression": "none"}),
             ("s2r float32 none, whole episodes, view 50 Hz", False, {"compression": "none"}),
-            ("s2r float64 zstd, whole episodes, no view", False, {"view_hz": 0, "float_dtype": np.float64}),
+            ("s2r float64 zstd, whole episodes, no view", False, {"view_hz": 0, "float_dtype": np.float64,
+                                                                  "compression": "zstd"}),
             ("s2r float64 none, whole episodes, no view", False, {"view_hz": 0, "float_dtype": np.float64,
                                                                   "compression": "none"}),
         ]
-        print(f"{'format':50s} {'write MB/s':>10s} {'steps/s':>10s} {'read MB/s':>10s} {'steps/s':>10s} {'file MB':>8s}")
+        print(f"{'format':56s} {'write MB/s':>10s} {'steps/s':>10s} {'read MB/s':>10s} {'steps/s':>10s} {'file MB':>8s}")
         for name, per_step, options in cases:
             path = tmp / "s2r.mcap"
             w = timed(lambda: s2r_write(path, eps, per_step, **options), args.repeats)  # noqa: B023
             r = timed(lambda: read_log(path), args.repeats)  # noqa: B023
-            print(f"{name:50s} {mb / w:10.0f} {steps / w:10.0f} {mb / r:10.0f} {steps / r:10.0f} "
+            print(f"{name:56s} {mb / w:10.0f} {steps / w:10.0f} {mb / r:10.0f} {steps / r:10.0f} "
                   f"{path.stat().st_size / 1e6:8.2f}")
         path = tmp / "json.mcap"
         w = timed(lambda: json_write(path, eps), 1)
         r = timed(lambda: json_read(path), 1)
-        print(f"{'per-step JSON (mcap json channel, zstd)':50s} {mb / w:10.1f} {steps / w:10.0f} {mb / r:10.1f} "
+        print(f"{'per-step JSON (mcap json channel, zstd)':56s} {mb / w:10.1f} {steps / w:10.0f} {mb / r:10.1f} "
               f"{steps / r:10.0f} {path.stat().st_size / 1e6:8.2f}")
 
 

@@ -20,7 +20,8 @@ noise:                # Gaussian sensor noise on the logged qpos / qvel (truth s
 log:                  # transfer.logs.LogWriter options
   float_dtype: float32   # float64 doubles the file (sim data compresses poorly)
   flush_every_s: 1.0     # data per chunk: the most a killed recorder loses [s]
-  view_hz: 50.0          # Foxglove JSON channels; 0: none
+  view_hz: 50.0          # the Foxglove plot channels (protobuf) and 3D transforms [Hz]; 0: none
+  compression: lz4       # chunks: lz4 (fastest to write and read), zstd (files 15-25 % smaller), none
   foxglove_3d: true      # the model attached, /s2r/scene and /s2r/tf for Foxglove's 3D panel (at view_hz); false: none
 
 hydra:

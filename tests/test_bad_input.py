@@ -192,6 +192,12 @@ def test_rollout_refuses_an_existing_log_before_touching_it(tmp_path):
     assert keep.read_bytes() == b"precious"
 
 
+def test_rollout_with_an_unknown_compression_is_one_line_and_writes_nothing(tmp_path):
+    res = s2r("rollout", "episodes=1", "duration_s=0.1", "log.compression=zip", "out=x.mcap", cwd=tmp_path)
+    one_line(res, "log compression 'zip' is unknown", "lz4")
+    assert not (tmp_path / "x.mcap").exists()
+
+
 # --- 4. one writer per run directory --------------------------------------------------------
 def test_a_second_run_in_a_locked_run_dir_is_one_line_naming_the_first(tmp_path):
     holder = subprocess.Popen([sys.executable, "-c", "import sys, time; from transfer.files import RunDirLock; "

@@ -268,3 +268,27 @@ def test_frame_encoder_writes_what_protobuf_serializes():
             f.rotation.x, f.rotation.y, f.rotation.z, f.rotation.w = qx, qy, qz, qw
             msg.transforms.append(f)
         assert data == msg.SerializeToString()
+
+
+def test_parallel_episodes_share_a_message_per_row(tmp_path):
+    """A Sim's environments, recorded together, write one FrameTransforms per row: every episode's bodies, in order."""
+    path = tmp_path / "three.mcap"
+    graph = with_touch_sensors(load_robot("littledog"))
+    sim = Sim(graph, 3, terrain=BOARD, nthread=1, seed=0)
+    with LogWriter(path) as w:
+        ids = [w.begin_episode(episode_meta(sim, graph, "m", {}, "t", "trot", 0, e), {}, columns(sim.model))
+               for e in range(3)]
+        record(sim, TrotController(graph, sim.model), int(round(0.5 / sim.dt)), w, ids,
+               {"qpos_std": 0.0, "qvel_std": 0.0}, np.random.default_rng(0))
+    tf = messages(path, TF_TOPIC)
+    assert [t for t, _ in tf] == [t for t, _ in messages(path, "/s2r/ep0002/state")]  # one message per view row
+    names = body_names(sim.model)
+    frames = [f for e in range(3) for f in ("m0/world", *(f"ep{e:04d}/{n}" for n in names[1:]))]
+    log = read_log(path)
+    for t, raw in tf:
+        msg = FrameTransforms.FromString(raw)
+        assert [x.child_frame_id for x in msg.transforms] == frames
+        for e, ep in enumerate(log.episodes):  # each episode's trunk at its own logged base position
+            row = np.flatnonzero(np.rint(ep.signals["time"] * 1e9).astype(np.int64) == t)[0]
+            trunk = msg.transforms[e * sim.model.nbody + 1].translation
+            np.testing.assert_array_equal([trunk.x, trunk.y, trunk.z], ep.signals["qpos"][row, :3])

@@ -189,7 +189,7 @@ def test_killed_writer_loses_at_most_the_block_being_filled(tmp_path):
     assert "300 rows recovered; the recording never ended it" in log.report.message
 
 
-@pytest.mark.parametrize("compression", ["none", "zstd"])
+@pytest.mark.parametrize("compression", ["none", "zstd", "lz4"])
 def test_corrupt_chunk_is_detected_skipped_and_reported(tmp_path, compression):
     eps = episodes()
     path = write_log(tmp_path / "a.mcap", eps, compression=compression, view_hz=0)

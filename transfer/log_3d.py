@@ -17,9 +17,14 @@ What a log holds (all beside the bulk channel, which does not change):
 - `/s2r/scene` (`foxglove.SceneUpdate`, protobuf): per model, once, an entity `m<s>/world`
   with the world body's geoms (the board); per episode, at its first row, an entity per
   other body, `epNNNN/<body>` (transfer.foxglove_scene).
-- `/s2r/tf` (`foxglove.FrameTransforms`, protobuf): per episode and view row (the plot
-  view's rate), one transform per body: `m<s>/world` from `world`, every other body
-  `epNNNN/<body>` from `m<s>/world`. Model s's board is drawn `s` slots along +y
+- `/s2r/tf` (`foxglove.FrameTransforms`, protobuf): per view row (the plot view's rate),
+  one transform per body of every episode written together: `m<s>/world` from `world`,
+  every other body `epNNNN/<body>` from `m<s>/world`. Episodes whose rows arrive for the
+  same times (a recording's parallel environments) share one message per row, in episode
+  order, so a member of 8 episodes writes 8 times fewer messages; an episode written on
+  its own (a converted log) gets messages of its own. A group's messages are written with
+  the last of its episodes' blocks, so a killed writer can lose the last block's transforms
+  of the episodes before it (their bulk rows are kept). Model s's board is drawn `s` slots along +y
   (`LAYOUT_GAP_M` between boards) so that the members of a target lie side by side; the
   bodies' transforms are the simulation's world poses, relative to their board's frame,
   rounded to the log's float dtype (float32 by default, as the bulk channel stores them).
@@ -27,7 +32,7 @@ What a log holds (all beside the bulk channel, which does not change):
 Protobuf channels carry their schema as Foxglove reads it: encoding `protobuf`, the data a
 serialized `FileDescriptorSet` of the message's file and its dependencies. The transforms
 are encoded straight to protobuf's wire format with numpy (`FrameEncoder`): one template
-per episode, the doubles written in place, no Python work per body or per field.
+per group of episodes, the doubles written in place, no Python work per body or per field.
 """
 
 from __future__ import annotations
@@ -104,8 +109,11 @@ class Scene3D:
         # poses rounded to the log's float precision: zeroed low mantissa bits halve the zstd'd size
         self.float_dtype = np.dtype(float_dtype)
         self._models: dict[bytes, _Model] = {}
-        self._episodes: dict[int, tuple[mujoco.MjModel, _Model, FrameEncoder]] = {}
+        self._episodes: dict[int, tuple[mujoco.MjModel, _Model, list[str], list[str]]] = {}  # + parents, children
         self._pending: dict[int, list[bytes]] = {}  # scene messages written at the episode's first row
+        self._rows: dict[int, tuple[np.ndarray, np.ndarray]] = {}  # transforms not yet written: (ns, poses)
+        self._encoders: dict[tuple[int, ...], FrameEncoder] = {}  # per group of episodes
+        self._open: set[int] = set()  # episodes that have not ended
         self._scene_channel = mcap.register_channel(
             SCENE_TOPIC, "protobuf", mcap.register_schema(SceneUpdate.DESCRIPTOR.full_name, "protobuf",
                                                           descriptor_set(SceneUpdate)))
@@ -136,7 +144,8 @@ class Scene3D:
         robot = body_entities(model, range(1, model.nbody), lambda b: frames[b])
         scene.append(SceneUpdate(entities=robot).SerializeToString())
         self._pending[episode] = scene
-        self._episodes[episode] = (model, entry, FrameEncoder([WORLD] + [entry.frame] * (model.nbody - 1), frames))
+        self._episodes[episode] = (model, entry, [WORLD] + [entry.frame] * (model.nbody - 1), frames)
+        self._open.add(episode)
         self.mcap.add_metadata(MODEL_RECORD, {
             "episode": str(episode), "attachment": entry.name, "mujoco": mujoco.__version__,
             "world_frame": entry.frame, "body_frames": prefix, "offset_y_m": repr(entry.offset_y_m)})
@@ -148,13 +157,25 @@ class Scene3D:
         return self._episodes[episode][0].nbody
 
     def end(self, episode: int) -> None:
-        """Release the episode's model and encoder (after its last write)."""
-        self._episodes.pop(episode, None)
+        """The episode has written its last rows: its model goes once they are written."""
+        self._open.discard(episode)
         self._pending.pop(episode, None)
+        if self._rows and self._open <= self._rows.keys():
+            self.flush()
+        elif episode not in self._rows:
+            self._release(episode)
+
+    def _release(self, episode: int) -> None:
+        self._episodes.pop(episode, None)
+        self._encoders = {group: e for group, e in self._encoders.items() if episode not in group}
 
     def write(self, episode: int, time_s: np.ndarray, poses: np.ndarray | None, qpos: np.ndarray) -> None:
-        """Transforms of rows at time_s [s]: poses (m, nbody, 7) world xpos and xquat, or None: from qpos (m, nq)."""
-        model, entry, encoder = self._episodes[episode]
+        """Transforms of rows at time_s [s]: poses (m, nbody, 7) world xpos and xquat, or None: from qpos (m, nq).
+
+        Held until every episode that has not ended holds rows for the same times (then one
+        message per row for all that hold rows), or until rows for other times come, or `flush`.
+        """
+        model, entry, _, _ = self._episodes[episode]
         if not len(time_s):
             return
         ns = np.rint(np.asarray(time_s, dtype=float) * 1e9).astype(np.int64)
@@ -163,9 +184,29 @@ class Scene3D:
         poses = (_kinematics(model, qpos) if poses is None else np.asarray(poses)).astype(self.float_dtype).astype(float)
         poses[:, 0, :3] = (0.0, entry.offset_y_m, 0.0)  # the board's place in the layout
         poses[:, 0, 3:] = (1.0, 0.0, 0.0, 0.0)
-        for t, data in zip(ns.tolist(), encoder.encode(ns, poses)):
+        if self._rows and (episode in self._rows or not np.array_equal(next(iter(self._rows.values()))[0], ns)):
+            self.flush()
+        self._rows[episode] = (ns, poses)
+        if self._open <= self._rows.keys():
+            self.flush()
+
+    def flush(self) -> None:
+        """Write the held transforms: one message per row for the episodes that hold them."""
+        if not self._rows:
+            return
+        group = tuple(sorted(self._rows))
+        if group not in self._encoders:
+            parents = [p for e in group for p in self._episodes[e][2]]
+            self._encoders[group] = FrameEncoder(parents, [c for e in group for c in self._episodes[e][3]])
+        ns = self._rows[group[0]][0]
+        poses = np.concatenate([self._rows[e][1] for e in group], axis=1)
+        self._rows.clear()
+        for t, data in zip(ns.tolist(), self._encoders[group].encode(ns, poses)):
             self.mcap.add_message(self._tf_channel, log_time=t, publish_time=t, data=data, sequence=self._sequence)
             self._sequence += 1
+        for e in group:
+            if e not in self._open:
+                self._release(e)
 
 
 class FrameEncoder:

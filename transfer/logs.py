@@ -33,10 +33,10 @@ every complete chunk before the cut. An episode whose rows have a hole (a bad ch
 comes back as two Episodes (an Episode is continuous); `LogContents.report` says what was
 recovered and lost. Arrays come back in their stored dtype (float32 by default).
 
-Why this encoding (docs/log_schema.md, benchmarks/bench_logs.py): float32 blocks read at
-0.4–1.5 M steps/s and write at 0.4–0.7 M, 20–60× one JSON message per step, in files 2.6×
-smaller. The view costs most of the writer's time (mcap spends ~8 µs a message, writing and
-compressing it) and 30% of the file; `view_hz=0` drops it. Memory: the writer holds one
+Why this encoding (docs/log_schema.md, benchmarks/bench_logs.py): float32 blocks in lz4
+chunks read at 0.6–1.1 M steps/s and write at 0.85–0.93 M, 30–80× one JSON message per
+step, in files 2.5× smaller. The view costs most of the writer's time (mcap spends ~5 µs a
+message) and a third of the file; `view_hz=0` drops it. Memory: the writer holds one
 block per open episode; the reader holds the file's bulk payloads until it returns the arrays.
 """
 
@@ -110,17 +110,18 @@ class LogWriter:
         flush_every_s: data per block and chunk [s of episode time]; the most a kill loses.
         view_hz: rate of the Foxglove plot channels and 3D transforms (0: none).
         foxglove_3d: write the 3D channels and model attachments for episodes given a model.
-        compression: chunk compression, "zstd", "lz4" or "none".
+        compression: chunk compression, "lz4" (the default: the writer's time with the 3D
+            view ~0.8x zstd's, reads ~1.5x faster), "zstd" (files 15-25 % smaller) or "none".
     """
 
     def __init__(self, path: str | Path, *, float_dtype=np.float32, flush_every_s: float = 1.0,
-                 view_hz: float = 50.0, compression: str = "zstd", overwrite: bool = False,
+                 view_hz: float = 50.0, compression: str = "lz4", overwrite: bool = False,
                  foxglove_3d: bool = True):
         from mcap.writer import CompressionType
 
-        kinds = {"zstd": CompressionType.ZSTD, "lz4": CompressionType.LZ4, "none": CompressionType.NONE}
+        kinds = {"lz4": CompressionType.LZ4, "zstd": CompressionType.ZSTD, "none": CompressionType.NONE}
         if compression not in kinds:
-            raise ValueError(f"compression {compression!r}: choose one of {', '.join(kinds)}")
+            raise UserError(f"log compression {compression!r} is unknown; choose one of {', '.join(kinds)}")
         self.path = Path(path)
         if self.path.exists() and not overwrite:
             raise UserError(f"{self.path} exists; give another out= or overwrite=true to replace it")
@@ -238,6 +239,8 @@ class LogWriter:
             self._open()  # no episode: an empty, valid log
         for ep in self._episodes:
             self.end_episode(ep.index)
+        if self._scene is not None:
+            self._scene.flush()
         self.mcap.finish()
         self._file.close()
         self._closed = True

@@ -71,7 +71,8 @@ def main(cfg: DictConfig, out: Path) -> dict:
         raise UserError(f"floor={floor}: unknown; floor=member (the member's board) or floor=flat (the flat floor)")
     start, rows = time.perf_counter(), 0
     with LogWriter(path, float_dtype=np.dtype(cfg.log.float_dtype), flush_every_s=float(cfg.log.flush_every_s),
-                   view_hz=float(cfg.log.view_hz), overwrite=bool(cfg.overwrite),
+                   view_hz=float(cfg.log.view_hz), compression=str(cfg.log.get("compression", "lz4")),
+                   overwrite=bool(cfg.overwrite),
                    foxglove_3d=bool(cfg.log.get("foxglove_3d", True))) as writer:
         for n, (k, member) in enumerate(members):
             variant = with_touch_sensors(member.robot_variant(graph))
