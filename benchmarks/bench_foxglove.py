@@ -85,7 +85,7 @@ def main() -> None:
     parser.add_argument("--episodes", type=int, default=8)
     parser.add_argument("--seconds", type=float, default=10.0)
     parser.add_argument("--repeats", type=int, default=3)
-    parser.add_argument("--compression", default="zstd", help="the logs' chunk compression: zstd (default), lz4, none")
+    parser.add_argument("--compression", default="lz4", help="the logs' chunk compression: lz4 (the default), zstd, none")
     args = parser.parse_args()
     full = Target.from_config(OmegaConf.load(CONFIGS / "target" / "littledog_b.yaml"))
     target = Target(full.name, full.robot, full.members[: args.members], perturbation=full.perturbation)

@@ -239,8 +239,6 @@ class LogWriter:
             self._open()  # no episode: an empty, valid log
         for ep in self._episodes:
             self.end_episode(ep.index)
-        if self._scene is not None:
-            self._scene.flush()
         self.mcap.finish()
         self._file.close()
         self._closed = True
