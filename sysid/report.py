@@ -5,7 +5,8 @@
 
 `write_summary` is the estimate as `s2r sysid` prints it, one row per Param (estimate,
 95 % interval, truth and error when the logs record it, nominal, prior range,
-identifiable or why not), the fit's scalar statistics, the regressor's base parameters
+identifiable or why not), the fit's scalar statistics, where its time went (seconds
+and window rollouts per phase of the trajectory fit), the regressor's base parameters
 when it ran, and `estimates.png`: each Param's estimate and interval as a fraction of its
 prior range, the truth and nominal marked. report.html is self-contained
 (`transfer.html_report`); it links to mujoco.sysid's report when that was written.
@@ -102,6 +103,11 @@ def summary_document(estimate: Estimate, runtime_s: float, data_s: float, plot: 
     if stats:
         doc += [Heading(2, "Fit"), Table(["statistic", "value"],
                                          [[k, _g(v) if isinstance(v, float) else str(v)] for k, v in stats.items()])]
+    seconds, rollouts = estimate.report.get("seconds") or {}, estimate.report.get("rollouts") or {}
+    if seconds:
+        doc += [Heading(2, "Where the time goes"),
+                Table(["phase", "seconds", "window rollouts"],
+                      [[k, f"{v:.1f}", str(rollouts.get(k, "-"))] for k, v in seconds.items()])]
     regressor = estimate.report.get("regressor") or {}
     if regressor.get("base_parameters"):
         doc.append(Heading(2, "Regressor: base parameters"))

@@ -8,7 +8,7 @@ under the candidate Params, minus the logged qpos/qvel, over the sensor noise, w
 window's initial-state error marginalized out (`sysid.methods.shooting`). Each fit is
 mujoco.sysid's `optimize` with the "mujoco" backend (`mujoco.minimize.least_squares`:
 Levenberg-Marquardt in box bounds, finite-difference Jacobians whose candidates roll out
-together), inside the prior ranges. In rounds:
+together; it stops once a step gains less than `STALL`), inside the prior ranges. In rounds:
 
 0. from the nominal values (or `start`), on `COARSE_WINDOWS` windows: the logged
    states are held (their errors only projected out) and delays are continuous (the
@@ -21,7 +21,8 @@ together), inside the prior ranges. In rounds:
    profiled out linearly: `sysid.methods.delay`), the other Params refit: LM, then up to
    `GN_STEPS` Gauss-Newton steps on central secants with a line search, which take the
    Params down the narrow valleys where LM's regularized steps stall;
-2. the same again (the states re-linearized at the better values), until a round
+2. the same again (the states re-linearized at the better values; the delays searched
+   `HELD_STEPS` either side once a round has left them where they were), until a round
    moves no Param by more than half its interval (`CONVERGED`) while the states' step no
    longer lowers the residual (`SETTLED`), at most `rounds`.
 
@@ -61,6 +62,7 @@ from sysid.backend import mujoco_sysid
 from sysid.estimate import Estimate, ParamEstimate
 from sysid.identifiability import assess
 from sysid.methods import delay, profile, shooting
+from sysid.methods.batch import rolled_out
 from sysid.methods.replay import Replay, quiet_absl
 from sysid.problem import SysidProblem
 from transfer.sim import usable_cores
@@ -78,7 +80,10 @@ SETTLED = 0.01
 Params can sit still for a round or two while the states are still settling (LM stalls
 where the Params trade off) and then move again, several intervals on LittleDog."""
 SEARCH_STEPS = 4
-"""After the joint fit with continuous delays, whole steps are searched this far either side."""
+"""After the joint fit with continuous delays, whole steps are searched this far either side ..."""
+HELD_STEPS = 1
+"""... and this far in a round after one that left every delay where it was (the final
+search, for the delays' intervals, goes `SEARCH_STEPS` again)."""
 GN_STEPS = 4
 """Gauss-Newton steps after each round's Levenberg-Marquardt fit (`_gauss_newton`) ..."""
 GN_GAIN = 1e-5
@@ -95,6 +100,14 @@ against armature and kp, dry friction against damping), where Levenberg-Marquard
 steps get short before they get small: the earlier settings (mu_max 1e2, xtol 1e-3)
 stopped LittleDog's fit there, with damping 7-15 % off and intervals that missed the
 truth, on clean logs as on noisy ones; these (with up to 8 rounds) bring all seven within 1 % (60 s, 48 windows)."""
+
+
+STALL = 0.05
+"""A Levenberg-Marquardt fit stops at the first accepted step that lowers |r|^2 by less than this
+many noise variances: 1.3 % of the rise (3.84) that bounds a 95 % profile interval, which
+the estimate's last moves are then left to. Near the optimum LM's steps crawl on the
+cost's rough floor (the acceptance run's last round: 13 steps of 0.003-0.03 noise
+variances each, its regularizer at 1e2-1e3, a fifth of the run's rollouts)."""
 
 
 def fit_trajectory(
@@ -144,13 +157,14 @@ def fit_trajectory(
     replay = Replay(problem, nthread)
     profiles: dict = {}
     rms_last = np.inf
+    stable = False
     for round_ in range(1, max(rounds, 2)):
         before = dict(numbers)
         with clock(f"round {round_} states"):
             states = shooting.recentre(replay, numbers, move=True)
         with clock(f"round {round_} delays"):
             if delays:
-                numbers, profiles = delay.search(replay, numbers, smooth, around=SEARCH_STEPS)
+                numbers, profiles = delay.search(replay, numbers, smooth, around=HELD_STEPS if stable else SEARCH_STEPS)
         moved = 0.0
         with clock(f"round {round_} fit"):
             if smooth:
@@ -183,7 +197,8 @@ def fit_trajectory(
         for address, prof in profiles.items():
             params[address] = delay.delay_estimate(problem, address, prof, "trajectory")
     report.update(rms_end=_rms(r), residual_rows=len(r), runtime_s=time.perf_counter() - t0,
-                  data_s=problem.duration_s, seconds=clock.seconds)
+                  data_s=problem.duration_s, seconds=clock.seconds,
+                  rollouts=clock.rollouts)
     report["misfit"] = bool(report["rms_end"] > MISFIT)
     if report["misfit"]:
         why = (f"misfit: the fitted model replays the logs to {report['rms_end']:.2f} noise std, not ~1 "
@@ -205,38 +220,69 @@ def _spread(problem: SysidProblem, count: int) -> SysidProblem:
 
 
 class _Clock:
-    """Seconds spent per named phase, for the report."""
+    """Seconds and window rollouts (trajectories) spent per named phase, for the report."""
 
     def __init__(self) -> None:
         self.seconds: dict[str, float] = {}
+        self.rollouts: dict[str, int] = {}
 
     @contextlib.contextmanager
     def __call__(self, name: str):
-        t = time.perf_counter()
+        t, n = time.perf_counter(), rolled_out()[0]
         try:
             yield
         finally:
             self.seconds[name] = self.seconds.get(name, 0.0) + time.perf_counter() - t
+            self.rollouts[name] = self.rollouts.get(name, 0) + rolled_out()[0] - n
 
 
 def _least_squares(replay: Replay, numbers: dict[str, float], free: list[str], max_iters: int):
-    """(numbers, iterations, {address: Gauss-Newton 95 % half-width [its units]}) of one fit."""
+    """(numbers, iterations, {address: Gauss-Newton 95 % half-width [its units]}) of one fit.
+
+    The fit ends where mujoco.minimize ends it, or at the first accepted step that lowers
+    |r|^2 by less than `STALL` (`_Stalled`), at the point before that step.
+    """
     mjs = replay.mjs
     pdict = replay.parameters(numbers, free).move_off_bounds()
     trace = io.StringIO()
-    with quiet_absl():
-        opt, result = mjs.optimize(pdict, replay.residual_fn, optimizer="mujoco", verbose=False, max_iters=max_iters,
-                                   jacobian=lambda x, r: replay.jacobian(pdict, x), output=trace, **LM_OPTIONS)
+    try:
+        with quiet_absl():
+            opt, result = mjs.optimize(pdict, replay.residual_fn, optimizer="mujoco", verbose=False,
+                                       max_iters=max_iters, jacobian=lambda x, r: replay.jacobian(pdict, x),
+                                       output=trace, iter_callback=_stop_when_stalled, **LM_OPTIONS)
+        # the backend's last Jacobian is at the end point (its full-verbosity trace), and
+        # its objective is |r|^2 / 2 there
+        jac, objective, end = np.asarray(result.jac), float(result.extras["objective"][-1]), replay.numbers(opt)
+    except _Stalled as stop:
+        pdict.update_from_vector(np.asarray(stop.entry.candidate).reshape(-1))
+        jac, objective, end = np.asarray(stop.entry.jacobian), float(stop.entry.objective), replay.numbers(pdict)
+        print(f"Stopped: a step lowered |r|^2 by {2 * float(stop.entry.reduction):.2g} < {STALL:g}", file=trace)
     lines = [ln for ln in trace.getvalue().splitlines() if ln.strip()]
     log.debug("least squares:\n%s", "\n".join(lines))
     iters = sum(1 for ln in lines if ln.startswith("iter:"))
-    # the backend's last Jacobian is at the end point (its full-verbosity trace), and
-    # its objective is |r|^2 / 2 there
-    jac = np.asarray(result.jac)
-    sigma2 = 2.0 * float(result.extras["objective"][-1]) / max(jac.shape[0] - jac.shape[1], 1)
+    sigma2 = 2.0 * objective / max(jac.shape[0] - jac.shape[1], 1)
     var = sigma2 * np.diag(np.linalg.pinv(jac.T @ jac))
     half = {a: 1.96 * float(np.sqrt(max(v, 0.0))) * replay.problem.param(a).scale for a, v in zip(free, var)}
-    return replay.numbers(opt), iters, half
+    return end, iters, half
+
+
+class _Stalled(Exception):
+    """Ends a Levenberg-Marquardt fit from inside mujoco.minimize's loop (it has no such rule of its own)."""
+
+    def __init__(self, entry) -> None:
+        super().__init__("stalled")
+        self.entry = entry
+        """The iteration's log: its point (before the step), objective and Jacobian there."""
+
+
+def _stop_when_stalled(trace: list) -> None:
+    """mujoco.minimize iter_callback: raise `_Stalled` after an accepted step below `STALL`.
+
+    Its logs' reduction is of |r|^2 / 2; the log after the loop (the end point) has none.
+    """
+    reduction = float(trace[-1].reduction)
+    if 0.0 < reduction < STALL / 2:
+        raise _Stalled(trace[-1])
 
 
 def _gauss_newton(replay: Replay, numbers: dict[str, float], free: list[str],
