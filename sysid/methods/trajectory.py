@@ -256,7 +256,7 @@ def _least_squares(replay: Replay, numbers: dict[str, float], free: list[str], m
     except _Stalled as stop:
         pdict.update_from_vector(np.asarray(stop.entry.candidate).reshape(-1))
         jac, objective, end = np.asarray(stop.entry.jacobian), float(stop.entry.objective), replay.numbers(pdict)
-        print(f"Stopped: a step lowered |r|^2 by {2 * float(stop.entry.reduction):.2g} < {STALL:g}", file=trace)
+        trace.write(f"Stopped: a step lowered |r|^2 by {2 * float(stop.entry.reduction):.2g} < {STALL:g}\n")
     lines = [ln for ln in trace.getvalue().splitlines() if ln.strip()]
     log.debug("least squares:\n%s", "\n".join(lines))
     iters = sum(1 for ln in lines if ln.startswith("iter:"))
