@@ -85,7 +85,7 @@ def test_phases_report_their_rollouts_and_a_held_delay_searches_one_step(tmp_pat
 
     monkeypatch.setattr(delay, "search", recording)
     monkeypatch.setattr(trajectory, "CONVERGED", 0.0)  # every round runs: rounds 1-3, then the intervals
-    before = rolled_out()[0]
+    before = rolled_out()
     est = trajectory.fit_trajectory(problem, np.random.default_rng(0), nthread=1, rounds=4)
     held = [r["numbers"]["actuator/.*/delay"] for r in est.report["rounds"]]
     # a round after one that left the delay where it was searches one step either side; the
@@ -97,5 +97,5 @@ def test_phases_report_their_rollouts_and_a_held_delay_searches_one_step(tmp_pat
     assert list(rollouts) == list(seconds)
     # (later phases may roll out nothing: columns seen since the states last moved come from the cache)
     assert all(rollouts[f"round 1 {phase}"] > 0 for phase in ("states", "delays", "fit")), str(rollouts)
-    assert sum(rollouts.values()) == rolled_out()[0] - before
+    assert sum(rollouts.values()) == rolled_out() - before
     assert est.params["actuator/.*/delay"].value == pytest.approx(0.012)

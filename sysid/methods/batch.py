@@ -28,13 +28,13 @@ from sysid.problem import SysidProblem
 
 CHUNK_BYTES = 128 << 20
 """Rollout states held at once (the chunk size of `WindowBatch.predict`)."""
-_ROLLED = [0, 0]  # trajectories and physics steps rolled out by this process (`rolled_out`)
+_ROLLED = [0]  # window trajectories rolled out by this process (`rolled_out`)
 
 
-def rolled_out() -> tuple[int, int]:
-    """(trajectories, physics steps) every WindowBatch of this process has rolled out so far:
-    the cost of a fit in units that do not drift with the machine's speed."""
-    return _ROLLED[0], _ROLLED[1]
+def rolled_out() -> int:
+    """Window trajectories every WindowBatch of this process has rolled out so far: the cost
+    of a fit in units that do not drift with the machine's speed."""
+    return _ROLLED[0]
 
 
 class WindowBatch:
@@ -58,7 +58,6 @@ class WindowBatch:
         which = np.asarray(which, dtype=int)
         nq, nv = self.model.nq, self.model.nv
         _ROLLED[0] += len(which)
-        _ROLLED[1] += int(self.rows[which].sum()) * self.substeps
         for rows in np.unique(self.rows[which]):
             mine = np.flatnonzero(self.rows[which] == rows)
             nstep = int(rows) * self.substeps

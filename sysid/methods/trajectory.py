@@ -228,12 +228,12 @@ class _Clock:
 
     @contextlib.contextmanager
     def __call__(self, name: str):
-        t, n = time.perf_counter(), rolled_out()[0]
+        t, n = time.perf_counter(), rolled_out()
         try:
             yield
         finally:
             self.seconds[name] = self.seconds.get(name, 0.0) + time.perf_counter() - t
-            self.rollouts[name] = self.rollouts.get(name, 0) + rolled_out()[0] - n
+            self.rollouts[name] = self.rollouts.get(name, 0) + rolled_out() - n
 
 
 def _least_squares(replay: Replay, numbers: dict[str, float], free: list[str], max_iters: int):
