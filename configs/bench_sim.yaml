@@ -5,7 +5,7 @@ defaults:
 
 num_envs: 512
 steps: 100        # env steps per trial
-repeats: 5        # trials of each, alternating; the median is reported
+repeats: 8        # trials of each arm, in rotating order; the median of the paired ratios is reported
 nthread: null     # null: all cores
 seed: 0
 set: null         # ad-hoc Params on top of the per-env randomization (set= wins)

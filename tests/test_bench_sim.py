@@ -42,7 +42,21 @@ def test_a_tiny_run_writes_both_ratios(tmp_path, capsys):
     assert res["ratio"] == pytest.approx(res["framework_env_steps_per_s"] / res["raw_env_steps_per_s"])
     assert res["framework_over_raw_nominal"] == pytest.approx(
         res["framework_env_steps_per_s"] / res["raw_nominal_env_steps_per_s"])
-    assert "ratio framework/raw" in capsys.readouterr().out
+    assert res["control_ratio"] == pytest.approx(res["control_env_steps_per_s"] / res["raw_env_steps_per_s"])
+    out = capsys.readouterr().out
+    assert "ratio framework/raw" in out and "the bench's own floor" in out
+
+
+def test_the_arms_take_every_place_in_the_order():
+    from transfer.apps.bench_sim import _orders
+
+    arms = ["raw", "framework", "control", "nominal"]
+    orders = _orders(arms, 8)
+    assert all(sorted(o) == sorted(arms) for o in orders)
+    for arm in arms:  # first and last equally often
+        assert sum(o[0] == arm for o in orders) == 2 and sum(o[-1] == arm for o in orders) == 2
+    follows = {(o[k], o[k + 1]) for o in orders for k in range(len(o) - 1)}
+    assert ("framework", "raw") in follows and ("raw", "framework") in follows
 
 
 @pytest.mark.parametrize("boards", [None, ["rocks", "steps"]])

@@ -169,9 +169,10 @@ def test_bench_sim_set_wins_over_its_randomization(configs, tmp_path):
 
 
 def test_bench_train(configs, tmp_path):
-    res = s2r(configs, tmp_path, "bench", "train", *TRAIN, "repeats=1", "time_to_walk=false",
+    res = s2r(configs, tmp_path, "bench", "train", *TRAIN, "repeats=2", "time_to_walk=false",
               "set={joint/.*/damping:0.035}")
     assert res["set"]["joint/.*/damping"] == [[0.035]] * 12
+    assert len(res["ratio_repeats"]) == 2 and res["control_ratio"] > 0
 
 
 def test_demo(configs, tmp_path):

@@ -9,11 +9,14 @@ wins), the same substeps per control step and the same new set-points every step
 controls written through `bind("ctrl")`. Framework: `transfer.sim.Sim` stepping the same set-points (its hooks,
 divergence check) with observations read back (joint positions and velocities, base
 height and orientation, as a policy would see them). The ratio framework / raw is what
-the framework adds to the physics. For context, a third line times raw stepping of the
-nominal model at constant controls (`raw_nominal_*`): what the randomized Params and
-moving set-points cost the physics itself (more contact and solver work), not the
-framework. Trials alternate raw, framework and nominal so all see the same machine load;
-the median of `repeats` is kept.
+the framework adds to the physics: the median over `repeats` of each repeat's raw time over
+its framework time, the arms of a repeat run back to back and in an order that rotates
+every repeat (`_orders`), so that the machine's drift and the order cancel. A control arm
+is a second bare Batch of the same physics (`control_ratio`: control / raw, which a perfect
+bench gives as 1; how far it strays is the floor under which the ratio says nothing). For
+context, a fourth arm times raw stepping of the nominal model at constant controls
+(`raw_nominal_*`): what the randomized Params and moving set-points cost the physics itself
+(more contact and solver work), not the framework.
 
     s2r bench sim scan=true                # also the height scan's share of the env step, on boards
 
@@ -137,26 +140,40 @@ def paired(cfg: DictConfig, graph: BodyGraph, pset: ParameterSet) -> tuple[Sim, 
 def _raw_vs_framework(cfg: DictConfig, graph: BodyGraph, pset: ParameterSet) -> dict:
     n, steps = cfg.num_envs, cfg.steps
     sim, raw, plain, targets = paired(cfg, graph, pset)
+    control = sim.raw_twin()  # a second bare Batch of the same physics: the A/A control
     nominal = plain.bind("ctrl").copy()
     nstep = sim.decimation
-    _time_raw(raw, targets, 5, nstep), _time_framework(sim, targets, 5), _time_raw(plain, nominal[None], 5, nstep)
-    t_raw, t_fw, t_plain = [], [], []
-    for _ in range(cfg.repeats):
-        t_raw.append(_time_raw(raw, targets, steps, nstep))
-        t_fw.append(_time_framework(sim, targets, steps))
-        t_plain.append(_time_raw(plain, nominal[None], steps, nstep))
-    raw_sps, fw_sps, plain_sps = (n * steps / float(np.median(t)) for t in (t_raw, t_fw, t_plain))
-    ratio = fw_sps / raw_sps
+    arms = {
+        "raw": lambda: _time_raw(raw, targets, steps, nstep),
+        "framework": lambda: _time_framework(sim, targets, steps),
+        "control": lambda: _time_raw(control, targets, steps, nstep),
+        "nominal": lambda: _time_raw(plain, nominal[None], steps, nstep),
+    }
+    _time_raw(raw, targets, 5, nstep), _time_framework(sim, targets, 5), _time_raw(control, targets, 5, nstep)
+    _time_raw(plain, nominal[None], 5, nstep)
+    times: dict[str, list[float]] = {k: [] for k in arms}
+    for order in _orders(list(arms), cfg.repeats):
+        for name in order:
+            times[name].append(arms[name]())
+    sps = {k: n * steps / float(np.median(t)) for k, t in times.items()}
+    raw_sps, fw_sps, plain_sps = sps["raw"], sps["framework"], sps["nominal"]
+    # each repeat's arms ran back to back: the median of the per-repeat ratios pairs like with like
+    ratio = float(np.median(np.divide(times["raw"], times["framework"])))
+    floor = float(np.median(np.divide(times["raw"], times["control"])))
     results = {
         "robot": graph.name,
         "num_envs": n,
         "nthread": sim.batch.nthread,
         "substeps": nstep,
+        "repeats": cfg.repeats,
         "raw_env_steps_per_s": raw_sps,
         "raw_physics_steps_per_s": raw_sps * nstep,
         "framework_env_steps_per_s": fw_sps,
         "framework_physics_steps_per_s": fw_sps * nstep,
         "ratio": ratio,
+        "ratio_repeats": [float(r) for r in np.divide(times["raw"], times["framework"])],
+        "control_env_steps_per_s": sps["control"],
+        "control_ratio": floor,
         "raw_nominal_env_steps_per_s": plain_sps,
         "framework_over_raw_nominal": fw_sps / plain_sps,
         "set": read_set(sim, pset),
@@ -164,10 +181,23 @@ def _raw_vs_framework(cfg: DictConfig, graph: BodyGraph, pset: ParameterSet) -> 
     print(f"{graph.name}, {n} envs, {sim.batch.nthread} threads, {nstep} substeps per env step:")
     print(f"  raw Batch.step   {raw_sps:10.0f} env steps/s  ({raw_sps * nstep:10.0f} physics steps/s)")
     print(f"  framework Sim    {fw_sps:10.0f} env steps/s  ({fw_sps * nstep:10.0f} physics steps/s)")
-    print(f"  ratio framework/raw = {ratio:.3f}")
+    print(f"  ratio framework/raw = {ratio:.3f}  (median of {cfg.repeats} paired repeats, "
+          f"{min(results['ratio_repeats']):.3f}-{max(results['ratio_repeats']):.3f})")
+    print(f"  control: a second raw Batch of the same physics, {sps['control']:.0f} env steps/s; "
+          f"control/raw = {floor:.3f}, the bench's own floor")
     print(f"  (raw Batch.step of the nominal model at constant controls: {plain_sps:.0f} env steps/s; "
           f"framework/that = {fw_sps / plain_sps:.3f}, the randomized physics' own cost)")
     return results
+
+
+def _orders(arms: list[str], repeats: int) -> list[list[str]]:
+    """The arms' order in each repeat: rotated by one every repeat, and reversed every other
+    rotation, so that no arm always runs first, last or after the same one."""
+    out = []
+    for k in range(repeats):
+        turn = arms[k % len(arms):] + arms[: k % len(arms)]
+        out.append(turn[::-1] if (k // len(arms)) % 2 else turn)
+    return out
 
 
 def _scan_cost(cfg: DictConfig, graph: BodyGraph, pset: ParameterSet) -> dict:

@@ -15,8 +15,10 @@ nominal episodes) or `time_budget_s` runs out. Prints everything and the ratio
 collection ÷ raw (what the env and the policy add to the physics); for context also
 raw stepping of the standing robot at constant controls (`raw_standing_*`), which the
 walking physics costs more than. The ratio is the median over `repeats` of each
-collection's throughput over its own replay's, measured right after it. results.json:
-`ratio`, `ratio_repeats`, `time_to_walk_s` and the rest.
+collection's throughput over its own replay's, measured right after it; the replay runs
+twice on two twins, in swapped order every repeat, and `control_ratio` (the second twin's
+over the first's, 1 on a perfect bench) says how far the bench itself strays. results.json:
+`ratio`, `ratio_repeats`, `control_ratio`, `time_to_walk_s` and the rest.
 """
 
 from __future__ import annotations
@@ -52,10 +54,10 @@ def _standing(env, steps: int) -> float:
     return sim.num_envs * steps / (time.perf_counter() - start)
 
 
-def _collect(runner, env, steps: int) -> tuple[float, Batch, list[np.ndarray]]:
-    """(env steps/s of collection, the raw twin at its start, the set-points of each step)."""
+def _collect(runner, env, steps: int) -> tuple[float, tuple[Batch, Batch], list[np.ndarray]]:
+    """(env steps/s of collection, two raw twins at its start, the set-points of each step)."""
     sim = env.sim
-    twin, ctrls = sim.raw_twin(), []
+    twin, ctrls = (sim.raw_twin(), sim.raw_twin()), []
     hooks = sim.step_hooks
     sim.step_hooks = (*hooks, lambda s, rng: ctrls.append(s.ctrl.copy()))  # controls as written, before the physics
     obs = env.get_observations()
@@ -91,18 +93,23 @@ def main(cfg: DictConfig, out: Path) -> dict:
     runner = make_runner(env, tcfg, out, graph.name, cfg.dr_name, to_dict(cfg.task))
     update_threads(runner, cfg.get("torch_update_threads"))
     steps = int(tcfg["num_steps_per_env"])
-    raw_sps, col_sps, stand_sps = [], [], []
+    raw_sps, control_sps, col_sps, stand_sps = [], [], [], []
     _collect(runner, env, steps)  # warm up
-    for _ in range(cfg.repeats):  # alternate, so all see the same machine load
-        sps, twin, ctrls = _collect(runner, env, steps)
+    for k in range(cfg.repeats):  # alternate, so all see the same machine load
+        sps, (twin, control), ctrls = _collect(runner, env, steps)
         col_sps.append(sps)
-        raw_sps.append(_replay(twin, ctrls, env.sim.decimation))
+        # the replay and its A/A control (a second twin, the same set-points) swap places every repeat
+        first, second = (twin, control) if k % 2 == 0 else (control, twin)
+        a, b = _replay(first, ctrls, env.sim.decimation), _replay(second, ctrls, env.sim.decimation)
+        raw_sps.append(a if first is twin else b)
+        control_sps.append(b if first is twin else a)
         stand_sps.append(_standing(env, steps))
     raw, collect, standing = (float(np.median(v)) for v in (raw_sps, col_sps, stand_sps))
     # each repeat's collection over the replay of its own set-points, right after it: the
     # machine's speed drifts between repeats, less within one
     paired = np.array(col_sps) / np.array(raw_sps)
     ratio = float(np.median(paired))
+    floor = float(np.median(np.array(control_sps) / np.array(raw_sps)))
     # one full iteration's rollout, then time the update alone
     with quiet(out), torch.inference_mode():
         obs = env.get_observations()
@@ -122,13 +129,14 @@ def main(cfg: DictConfig, out: Path) -> dict:
           f"the collection's physics replayed")
     print(f"  collection (env + policy) {collect:9.0f} env steps/s   ratio collection/raw = {ratio:.3f} "
           f"(median of {len(paired)} paired repeats, {paired.min():.3f}-{paired.max():.3f})")
+    print(f"  control: the same replay on a second twin, control/raw = {floor:.3f}, the bench's own floor")
     print(f"  (raw Batch.step standing at constant controls: {standing:.0f} env steps/s; "
           f"collection/that = {collect / standing:.3f})")
     print(f"  PPO update (with returns) {update_s:9.3f} s per iteration ({n * steps} samples); "
           f"collection {n * steps / collect:.3f} s")
     results = {"robot": graph.name, "num_envs": n, "raw_env_steps_per_s": raw, "raw_physics_steps_per_s": raw * sub,
                "collection_env_steps_per_s": collect, "ratio": ratio,
-               "ratio_repeats": paired.tolist(), "ppo_update_s": update_s,
+               "ratio_repeats": paired.tolist(), "control_ratio": floor, "ppo_update_s": update_s,
                "raw_standing_env_steps_per_s": standing, "collection_over_raw_standing": collect / standing,
                "collection_s_per_iteration": n * steps / collect, "time_to_walk_s": None,
                "set": read_set(env.sim, parameter_set(cfg))}
