@@ -142,3 +142,23 @@ def test_the_env_measures_each_feet_clearance_and_horizontal_speed():
     z = env._geom_xpos[:, env.layout.foot_geoms, 2]
     np.testing.assert_allclose(env._clearance, z - env.layout.foot_radius[None], atol=1e-9)  # flat ground at 0
     assert "foot_clearance" in env._episode_sums
+
+
+def test_the_priors_levelling_follows_task_prior_level_gain():
+    graph = load_robot("littledog")
+    model = graph.compile()
+    qpos = np.repeat(model.key("nominal").qpos[None], 2, axis=0)
+    pitch = 0.2  # the second trunk pitched nose down about its y axis
+    qpos[1, 3:7] = [np.cos(pitch / 2), 0.0, np.sin(pitch / 2), 0.0]
+    t = np.full(2, 1.0)
+    for gain in (1.0, 0.0):
+        trot = WalkTask(prior_level_gain=gain).prior(graph, model).trot
+        z = trot.foot_targets(t, qpos)[..., 2]
+        shift = z[1] - z[0]  # what the pitch changes in each foot's height target
+        if gain:  # levelling: the fore legs (hips lowered by the pitch) reach further down, the hind ones less
+            fore = trot.legs.hip_pos[:, 0] > 0
+            assert (shift[fore] < -0.01).all() and (shift[~fore] > 0.01).all()
+        else:
+            np.testing.assert_allclose(shift, 0.0, atol=1e-12)
+    with pytest.raises(UserError, match="task.prior_level_gain=-1 must be >= 0"):
+        WalkTask(prior_level_gain=-1.0)

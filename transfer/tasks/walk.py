@@ -102,6 +102,7 @@ class WalkTask:
     height_scan: bool = False  # the policy also sees the terrain around the base (transfer.height_scan)
     gait_actions: bool = False  # two more actions set the trot prior's swing height and stride (gait_prior)
     min_lift: float = 0.0  # the lowest swing the gait actions ask for, as a fraction of the prior's (1: never below it)
+    prior_level_gain: float = 1.0  # the prior's roll/pitch levelling of its foot heights (TrotGait.level_gain); 0: off
     rewards: WalkRewards = field(default_factory=WalkRewards)
 
     def __post_init__(self) -> None:
@@ -121,6 +122,10 @@ class WalkTask:
             from robots.errors import UserError
 
             raise UserError(f"task.min_lift={self.min_lift:g} must be in [0, 1] (a fraction of the prior's swing height)")
+        if self.prior_level_gain < 0:
+            from robots.errors import UserError
+
+            raise UserError(f"task.prior_level_gain={self.prior_level_gain:g} must be >= 0 (0: the prior does not level)")
 
     def num_actions(self, nu: int) -> int:
         """Actions of the policy for nu actuators: a set-point offset each, and the gait's two."""
@@ -151,10 +156,12 @@ class WalkTask:
             return None
         from robots.errors import UserError
         from robots.legs import LegError
+        from transfer.controllers.trot import TrotGait
         from transfer.tasks.gait_prior import TrotPrior
 
         try:
-            return TrotPrior.build(graph, model, min_lift=self.min_lift, terrain=self.gait_prior == "terrain_trot")
+            return TrotPrior.build(graph, model, TrotGait(level_gain=self.prior_level_gain), min_lift=self.min_lift,
+                                   terrain=self.gait_prior == "terrain_trot")
         except LegError as err:
             raise UserError(f"task.gait_prior=trot: {err}; or train with task.gait_prior=none") from None
 
