@@ -135,3 +135,21 @@ def test_the_env_walks_it_as_the_prior_and_resets_its_footholds():
     assert np.all(trot._shift[1] == 0.0) and np.all(trot._shift[0] == 0.01)
     with pytest.raises(UserError, match="terrain_trot"):
         WalkTask(gait_prior="terrain")
+
+
+def test_the_scripted_configs_trot_does_not_level(robot):
+    from pathlib import Path
+
+    from hydra import compose, initialize_config_dir
+    from hydra.utils import instantiate
+
+    graph, model = robot
+    configs = Path(__file__).resolve().parents[1] / "configs"
+    with initialize_config_dir(config_dir=str(configs), version_base=None):
+        cfg = compose("eval", overrides=["controller=terrain_trot"]).controller
+    trot = instantiate(cfg, graph=graph, model=model)
+    assert isinstance(trot, TerrainTrotController)
+    qpos, _ = nominal(model, 2)
+    qpos[1, 3:7] = [np.cos(0.1), 0.0, np.sin(0.1), 0.0]  # the second trunk pitched 0.2 rad
+    z = trot.foot_targets(np.ones(2), qpos)[..., 2]
+    np.testing.assert_allclose(z[1], z[0], atol=1e-12)

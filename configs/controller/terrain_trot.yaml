@@ -4,5 +4,7 @@
 defaults:
   - trot
 _target_: transfer.controllers.terrain_trot.TerrainTrotController
+gait:
+  level_gain: 0.0   # no roll/pitch levelling: fed back on the trunk's attitude at an edge it throws the trot (docs/results.md)
 clearance_m: null   # extra lift over higher ground ahead [m]; null: 1.5 cm x leg / 15 cm
 max_step_m: null    # the most a foot target moves for the terrain [m]; null: 0.8 of the stance height

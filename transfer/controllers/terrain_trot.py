@@ -18,7 +18,9 @@ triangles MuJoCo collides with, displaced by `map_error` if one is set):
   between it and where it lands, plus `clearance_m` wherever that ground is higher than
   the ground under it.
 
-Uses: a scripted baseline with the map (`s2r eval controller=terrain_trot`), the check of
+Uses: a scripted baseline with the map (`s2r eval controller=terrain_trot`, whose config
+turns the trot's roll/pitch levelling off: fed back on the trunk's attitude, it throws the
+trot at edges and under an actuator delay; docs/results.md), the check of
 what a scripted motion can cross on a board class, and the prior of a perceptive policy
 (`task.gait_prior=terrain_trot`, reading the map the policy's scan reads). Myopic: no
 body shift, no footstep sequence planning, no recovery.
