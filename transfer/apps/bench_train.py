@@ -99,10 +99,10 @@ def main(cfg: DictConfig, out: Path) -> dict:
         sps, (twin, control), ctrls = _collect(runner, env, steps)
         col_sps.append(sps)
         # the replay and its A/A control (a second twin, the same set-points) swap places every repeat
-        first, second = (twin, control) if k % 2 == 0 else (control, twin)
-        a, b = _replay(first, ctrls, env.sim.decimation), _replay(second, ctrls, env.sim.decimation)
-        raw_sps.append(a if first is twin else b)
-        control_sps.append(b if first is twin else a)
+        replayed = {name: _replay(batch, ctrls, env.sim.decimation)
+                    for name, batch in ([("raw", twin), ("control", control)][:: 1 if k % 2 == 0 else -1])}
+        raw_sps.append(replayed["raw"])
+        control_sps.append(replayed["control"])
         stand_sps.append(_standing(env, steps))
     raw, collect, standing = (float(np.median(v)) for v in (raw_sps, col_sps, stand_sps))
     # each repeat's collection over the replay of its own set-points, right after it: the
