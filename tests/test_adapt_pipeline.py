@@ -1,6 +1,7 @@
 """The teacher–student pipeline end to end on a tiny budget: train both phases, deploy, evaluate."""
 
 import json
+import shutil
 import subprocess
 import sys
 
@@ -100,3 +101,34 @@ def test_calibration_couples_open_intervals_and_never_loses_coverage_by_it(run, 
         c = res[source]
         assert c["episodes"] > 0 and c["coverage"] >= c["coverage_uncoupled"] >= 0.0  # coupling only opens
     assert (tmp_path / "calibration.json").is_file()
+
+
+@pytest.mark.slow
+def test_a_killed_rma_run_resumes_each_phase_where_it_stopped(run, tmp_path):
+    out = tmp_path / "rma"
+    shutil.copytree(run, out)
+
+    def resume(*extra, ok=True):
+        res = subprocess.run([sys.executable, "-m", "transfer.cli", "train", *TINY, f"run_dir={out}", "resume=true",
+                              *extra], capture_output=True, text=True, timeout=300)
+        assert (res.returncode == 0) == ok, res.stderr[-3000:]
+        return res.stdout + res.stderr
+
+    # killed in phase 2, after its checkpoints: phase 1 is not redone, phase 2 continues its count and history
+    log = resume("adapt.student.iterations=1")
+    assert "phase 1 ended at iteration 1" in log and "phase 1: teacher" not in log
+    assert "phase 2 resumed from model_1.pt at iteration 2" in log
+    results = json.loads((out / "results.json").read_text())
+    assert results["student"]["iterations"] == 3 and (out / "model_2.pt").is_file()
+    assert [r["iteration"] for r in results["student"]["history"]] == [1, 2, 3]
+    # students without an ended phase 1 would be another teacher's: refused, nothing touched
+    (out / "teacher" / "phase1.json").unlink()
+    assert "holds students (model_*.pt) but" in resume(ok=False)
+    assert (out / "model_2.pt").is_file()
+    # killed in phase 1, after its first checkpoint (no phase1.json, no student yet): the teacher continues from it
+    for path in [*out.glob("model_*.pt"), out / "student_state.json"]:
+        path.unlink()
+    log = resume("adapt.student.iterations=1")
+    assert "phase 1 resumed from model_0.pt at iteration 1" in log and "phase 1: teacher" in log
+    teacher = json.loads((out / "teacher" / "phase1.json").read_text())
+    assert teacher["iterations"] == 2 and [r["iteration"] for r in teacher["history"]] == [1, 2]
