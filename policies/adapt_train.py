@@ -22,7 +22,7 @@ student's in `run_dir`.
 `resume=true` continues a killed run where it stopped: phase 1 from the teacher's newest
 checkpoint, or not at all once it ended (`teacher/phase1.json` holds its results); phase 2
 from the student's newest checkpoint in run_dir, its history in `student_state.json`. As
-with `s2r train resume=true`, the budgets count the resumed session's iterations and time.
+with `s2r train resume=true`, the budgets count iterations and time from the resume.
 
 results.json: the teacher's training results (`teacher`) and phase 2's
 (`student`: iterations, wall time, final latent loss and Param RMSE, nominal success);
@@ -194,8 +194,8 @@ def _phase2(runner, env, graph, task, out: Path, student: dict, walk: WalkCheck,
     """Learn in chunks until the iteration or time budget; progress lines and nominal checks.
 
     After every chunk its row goes to `student_state.json`, so a resumed phase 2 (a runner
-    loaded from a student checkpoint) continues its history; the budgets count this session's
-    iterations and time, as `s2r train resume=true` does."""
+    loaded from a student checkpoint) continues its history; the budgets count iterations and time
+    from the resume, as `s2r train resume=true` does."""
     t0 = time.perf_counter()
     start_it = completed_iterations(runner)
     saved = (_read_json(out / STUDENT_STATE_FILE) or {}) if start_it else {}
