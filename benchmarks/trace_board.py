@@ -25,10 +25,11 @@ from omegaconf import OmegaConf
 
 from robots.graph import load_robot
 from robots.legs import Legs
-from transfer.episodes import run_episode
+from transfer.episodes import run_episode, summarize
 from transfer.evaluate import member_model
 from transfer.methods import Method
 from transfer.sim import Sim
+from transfer.spatial import quat_to_mat
 from transfer.targets import Target, perturb_initial_state
 
 CONFIGS = Path(__file__).resolve().parents[1] / "configs"
@@ -90,8 +91,7 @@ def main() -> None:
         if k % every or t < a.from_s:
             return
         q = sim.qpos[0]
-        w, x, y, z = q[3:7]
-        pitch = -np.degrees(np.arcsin(np.clip(2 * (w * y - z * x), -1.0, 1.0)))
+        pitch = np.degrees(np.arcsin(np.clip(quat_to_mat(q[None, 3:7])[0, 2, 0], -1.0, 1.0)))  # body x's rise
         p = geom_xpos[0, feet]
         ground = sim.ground_height(p[None, :, 0], p[None, :, 1])[0]
         print(f"t {t:5.1f}  x {q[0]:6.3f}  z {q[2]:5.3f}  pitch {pitch:5.1f}  feet x {np.round(p[:, 0], 3)}  "
@@ -105,8 +105,9 @@ def main() -> None:
     for second in sorted(by_second):
         print(f"  {second:3d} s  {by_second[second]}")
     goal = member.success_distance(target.success_distance_m)
-    walked = float(ep.base_pos[-1, 0, 0] - ep.base_pos[0, 0, 0])
-    print(f"walked {walked:.2f} of {goal:.2f} m")
+    m = summarize(ep, sim.ground_height(ep.base_pos[..., 0], ep.base_pos[..., 1]), goal)  # as s2r eval scores it
+    print(f"walked {m['distance_m'][0]:.2f} of {goal:.2f} m, {'crossed' if m['crossed'][0] else 'not crossed'}"
+          f"{', fell' if m['fell'][0] else ''}")
 
 
 if __name__ == "__main__":
