@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 import torch
@@ -58,11 +60,25 @@ def test_a_high_row_is_promoted_only_past_half_its_board():
     assert list(state.level) == [1, 2]
 
 
+def test_with_promote_fraction_null_only_a_crossing_is_promoted():
+    term = dataclasses.replace(TERM, promote_fraction=None)
+    cross = term.boards()[0].cross_distance_m
+    assert term.promote_m == cross == pytest.approx(2.5 - 0.5 - 0.1)  # start 0.5 m in, 10 cm before the far edge
+    state = LevelState(term, num_envs=3, rng=np.random.default_rng(0))
+    state.level[:] = 1
+    walked = np.array([0.5 * 2.5 + 0.1, cross - 0.01, cross])  # past half the board, short of crossing, crossed
+    state.update(np.arange(3), walked, np.zeros(3), np.random.default_rng(0))
+    assert list(state.level) == [1, 1, 2]
+    assert "on crossing the board" in term.describe(None, "trunk")["summary"]
+
+
 def test_bad_levels_are_one_line_errors():
     with pytest.raises(UserError, match="has no difficulty"):
         TerrainLevels(classes=["flat"])
     with pytest.raises(UserError, match="unknown|valid"):
         TerrainLevels(classes=["stepz"])
+    with pytest.raises(UserError, match="promote_fraction"):
+        TerrainLevels(classes=["steps"], promote_fraction=0.0)
     with pytest.raises(UserError, match="max_start_level"):
         TerrainLevels(classes=["steps"], levels=3, max_start_level=3)
     with pytest.raises(UserError, match="second terrain entry"):

@@ -19,7 +19,7 @@ terrain_levels:
   boards_per_level: 2
   size_m: [2.0, 2.0]
   max_start_level: 4
-  promote_fraction: 0.5
+  promote_fraction: 0.5   # null: promoted only on crossing the board (half a board leaves the obstacle ahead on many boards)
   demote_fraction: 0.5
 
 scan_noise:            # per point and step: legged_gym's +-0.1 m for ANYmal, at LittleDog's leg

@@ -18,7 +18,8 @@ drawn from the training ("A") seeds. Boards are `size_m` long, shorter than the
 evaluation's so that the obstacles lie within an episode's reach. An environment keeps
 its class (classes are dealt round-robin) and starts at a random level up to
 `max_start_level`. When its episode ends it is promoted if it walked (forward, +x) more
-than `promote_fraction` of its board's length, demoted if it walked less than
+than `promote_fraction` of its board's length (or, with `promote_fraction: null`, if it
+crossed the board: every obstacle behind it), demoted if it walked less than
 `demote_fraction` of the distance its commands asked for, and a promotion past the top
 row sends it to a random level, as the anchors do; every episode draws a new board of
 its row. `report` gives, per class and level, the episodes that ended there and the
@@ -61,8 +62,13 @@ class TerrainLevels:
     """(x length, y width) of the boards [m]."""
     max_start_level: int = 2
     """Environments start at a random row in [0, max_start_level]."""
-    promote_fraction: float = 0.5
-    """Promoted when the forward distance walked exceeds this share of the board's length."""
+    promote_fraction: float | None = 0.5
+    """Promoted when the forward distance walked exceeds this share of the board's length; None:
+    when the episode crossed its board (`TerrainSpec.cross_distance_m`, where the env ends it).
+    Half a board is the anchors' rule on their tiles, obstacles all along them; on these
+    boards, whose obstacles lie in the second half, it promotes many episodes that stopped
+    before the obstacle (on 2 m boards the highest obstacle lies behind the hind feet at the
+    half-board line on 10 % of the gap boards, 30 % of the barrier boards, 45 % of the steps)."""
     demote_fraction: float = 0.5
     """Demoted when it is below this share of the distance commanded."""
     scale: float = 1.0
@@ -86,14 +92,22 @@ class TerrainLevels:
         if not 0 <= self.max_start_level < self.levels:
             raise UserError(f"TerrainLevels: max_start_level={self.max_start_level} must be in [0, levels-1="
                             f"{self.levels - 1}]")
-        if not (0 < self.promote_fraction and 0 <= self.demote_fraction):
-            raise UserError("TerrainLevels: promote_fraction must be > 0 and demote_fraction >= 0")
+        if not ((self.promote_fraction is None or 0 < self.promote_fraction) and 0 <= self.demote_fraction):
+            raise UserError("TerrainLevels: promote_fraction must be > 0 (or null: on crossing the board) "
+                            "and demote_fraction >= 0")
 
     @property
     def level_heights_cm(self) -> np.ndarray:
         """(levels,) obstacle height of each row [cm]."""
         lo, hi = float(self.heights_cm[0]), float(self.heights_cm[1])
         return np.linspace(lo, hi, self.levels) if self.levels > 1 else np.array([hi])
+
+    @property
+    def promote_m(self) -> float:
+        """The forward distance an episode must walk past to be promoted [m]."""
+        if self.promote_fraction is None:
+            return self._board(self.classes[0], float(self.level_heights_cm[0]), int(self.seeds[0])).cross_distance_m
+        return self.promote_fraction * float(self.size_m[0])
 
     def board_index(self, cls: Any, level: Any, variant: Any) -> np.ndarray:
         """Index into `boards()` of class, row and variant (arrays)."""
@@ -104,15 +118,17 @@ class TerrainLevels:
         n = len(self.classes) * self.levels * self.boards_per_level
         lo, hi = int(self.seeds[0]), int(self.seeds[1])
         seeds = np.random.default_rng(lo * 7919 + hi).integers(lo, hi + 1, n)
-        size = (float(self.size_m[0]), float(self.size_m[1]))
-        extra = {} if self.scale == 1.0 else {"resolution_m": TerrainSpec.resolution_m * self.scale, "scale": self.scale}
         out = []
         for c, kind in enumerate(self.classes):
             for level, h in enumerate(self.level_heights_cm):
                 for v in range(self.boards_per_level):
-                    i = int(self.board_index(c, level, v))
-                    out.append(TerrainSpec(kind, round(float(h), 6), int(seeds[i]), size, **extra))
+                    out.append(self._board(kind, float(h), int(seeds[int(self.board_index(c, level, v))])))
         return out
+
+    def _board(self, kind: str, height_cm: float, seed: int) -> TerrainSpec:
+        size = (float(self.size_m[0]), float(self.size_m[1]))
+        extra = {} if self.scale == 1.0 else {"resolution_m": TerrainSpec.resolution_m * self.scale, "scale": self.scale}
+        return TerrainSpec(kind, round(height_cm, 6), seed, size, **extra)
 
     def state(self, num_envs: int, rng: np.random.Generator) -> LevelState:
         """A `LevelState` of num_envs environments: what the env keeps."""
@@ -133,9 +149,11 @@ class TerrainLevels:
     def describe(self, model, base_body: str) -> dict[str, Any]:
         """What `s2r dr show` adds to the term's fields."""
         heights = ", ".join(f"{h:.3g}" for h in self.level_heights_cm)
+        promote = ("on crossing the board" if self.promote_fraction is None
+                   else f"past {self.promote_fraction:.0%} of the board")
         return {"summary": f"{len(self.classes)} classes x {self.levels} rows ({heights} cm), "
                            f"{self.boards_per_level} boards per row, {self.size_m[0]:g} x {self.size_m[1]:g} m; "
-                           f"promote past {self.promote_fraction:.0%} of the board, demote under "
+                           f"promote {promote}, demote under "
                            f"{self.demote_fraction:.0%} of the commanded distance"}
 
 
@@ -167,7 +185,9 @@ class LevelState:
             return ids
         t = self.term
         before = self.board_ids(ids)
-        up = np.asarray(walked_m) > t.promote_fraction * float(t.size_m[0])
+        walked_m = np.asarray(walked_m)
+        # crossing is walked >= the cross distance, as the env ends the episode
+        up = walked_m >= t.promote_m if t.promote_fraction is None else walked_m > t.promote_m
         down = (np.asarray(walked_m) < t.demote_fraction * np.asarray(commanded_m)) & ~up
         np.add.at(self._counts, (self.cls[ids], self.level[ids], 0), 1)
         np.add.at(self._counts, (self.cls[ids], self.level[ids], 1), up.astype(np.int64))
