@@ -162,3 +162,30 @@ def test_the_priors_levelling_follows_task_prior_level_gain():
             np.testing.assert_allclose(shift, 0.0, atol=1e-12)
     with pytest.raises(UserError, match="task.prior_level_gain=-1 must be >= 0"):
         WalkTask(prior_level_gain=-1.0)
+
+
+def test_a_taller_prior_stance_raises_the_standing_trunk_and_the_height_reward_follows():
+    graph = load_robot("littledog")
+    heights, targets = [], []
+    for scale in (1.0, 1.09):
+        env = LocomotionEnv(graph, WalkTask(prior_stance_scale=scale), 2, seed=0, nthread=1)
+        prior = env.prior
+        assert prior.stance_rise_m == pytest.approx(0.09 * 0.1238 if scale > 1 else 0.0, abs=2e-4)
+        targets.append(env.layout.nominal_height)
+        sim, n = env.sim, env.num_envs
+        sim.reset()
+        for _ in range(int(round(1.0 / sim.dt))):  # stand on the prior: no stride, no swing
+            sim.step(prior.trot(sim.time, sim.qpos, sim.qvel, stride_scale=np.zeros(n), lift_scale=np.zeros(n)))
+        heights.append(float(sim.qpos[:, env.layout.base_qpos + 2].mean()))
+    rise = 0.09 * 0.1238
+    assert targets[1] - targets[0] == pytest.approx(rise, abs=2e-4)
+    assert heights[1] - heights[0] == pytest.approx(rise, abs=0.003)  # the trunk stands that much higher
+
+
+def test_a_stance_beyond_the_legs_reach_is_one_line():
+    graph = load_robot("littledog")
+    model = graph.compile()
+    with pytest.raises(UserError, match=r"task.prior_stance_scale: stance_scale=1.3: use one in \(0, 1.16\]"):
+        WalkTask(prior_stance_scale=1.3).prior(graph, model)
+    with pytest.raises(UserError, match="task.prior_stance_scale=0 must be > 0"):
+        WalkTask(prior_stance_scale=0.0)

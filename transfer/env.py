@@ -52,6 +52,7 @@ Python loop is over reward terms.
 
 from __future__ import annotations
 
+import dataclasses
 import logging
 from typing import Any
 
@@ -106,6 +107,9 @@ class LocomotionEnv(VecEnv):
         self.prior = task.prior(graph, self.sim.model)
         if self.prior is not None:
             self.prior.attach(self.sim)  # the terrain trot reads the boards
+            if self.prior.stance_rise_m:  # the base-height reward asks for the prior's stance
+                self.layout = dataclasses.replace(
+                    self.layout, nominal_height=self.layout.nominal_height + self.prior.stance_rise_m)
         self.num_actions = task.num_actions(self.sim.model.nu)
         self.dt = self.sim.dt
         self.max_episode_length = int(round(task.episode_s / self.dt))

@@ -10,6 +10,7 @@ gait:
   step_length_m: null    # stride of each foot [m]
   step_height_m: null    # swing lift [m]
   duty: 0.5              # stance fraction of the cycle
+  stance_scale: 1.0      # stance height (hip to foot) over robot.yaml's pose; > 1 stands taller, within the legs' reach
   ramp_s: 0.6            # stride ramps up from standing [s]
   level_gain: 1.0        # roll/pitch levelling of foot heights
   heading_gain: 3.0      # yaw correction by differential stride

@@ -50,6 +50,7 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
+from robots.errors import UserError
 from robots.graph import NOMINAL_KEY, BodyGraph
 from robots.legs import LegError, Legs, actuator_columns, leg_fk, leg_ik
 
@@ -57,6 +58,8 @@ logger = logging.getLogger(__name__)
 
 REFERENCE_LEG_M = 0.15
 """LittleDog's thigh plus shin: the leg length the unscaled sizes are for [m]."""
+STANCE_REACH = 0.97
+"""The deepest stance, as a fraction of thigh plus shin: a straighter knee leaves the IK no room."""
 WALK_FRACTION = 0.65
 """Forward speed of LittleDog's open-loop trot over its no-slip speed (10.7 of 16.7 cm/s, flat ground)."""
 
@@ -76,6 +79,9 @@ class TrotGait:
     """Peak foot lift of the swing half-ellipse [m]; None: 2.5 cm · leg / 15 cm."""
     stance_height_m: float | None = None
     """Hip-to-foot-centre height in stance [m]; None: that of robot.yaml's nominal pose."""
+    stance_scale: float = 1.0
+    """The stance height times this [-]: above 1 the trunk stands taller (LittleDog 1.09: 13.5 cm hip
+    to foot centre, the trunk 1.1 cm higher), within the leg's reach."""
     duty: float = 0.5
     """Fraction of the cycle a foot is in stance (0.5: a pure trot)."""
     ramp_s: float = 0.6
@@ -153,6 +159,16 @@ class TrotController:
         self._foot0 = leg_fk(q0, self.legs)
         if gait.stance_height_m is not None:
             self._foot0[:, 2] = -gait.stance_height_m
+        reach = STANCE_REACH * (self.legs.thigh_length + self.legs.shin_length)
+        top = float(np.min(np.sqrt(np.maximum(reach**2 - np.sum(self._foot0[:, :2] ** 2, axis=1), 0.0))
+                           / -self._foot0[:, 2]))  # the deepest stance within reach, over this one
+        if not 0.0 < gait.stance_scale <= top:
+            raise UserError(f"stance_scale={gait.stance_scale:g}: use one in (0, {top:.2f}] (a stance of "
+                            f"{-100 * self._foot0[:, 2].max():.1f} cm at 1, at most {STANCE_REACH:g} of the legs' "
+                            f"{100 * reach.min() / STANCE_REACH:.1f} cm)")
+        self.stance_rise_m = float(np.mean(-self._foot0[:, 2])) * (gait.stance_scale - 1.0)
+        """How much higher the trunk stands than at stance_scale 1 [m]."""
+        self._foot0[:, 2] *= gait.stance_scale
         logger.debug("trot %s, legs %s", gait, self.legs)
 
     def foot_targets(self, time_s: np.ndarray, qpos: np.ndarray, stride_scale: np.ndarray | None = None,

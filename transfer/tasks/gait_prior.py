@@ -70,6 +70,11 @@ class TrotPrior:
         return self.trot(time_s, qpos, qvel, stride_scale=scale, lift_scale=lift)
 
     @property
+    def stance_rise_m(self) -> float:
+        """How much higher than robot.yaml's pose the trunk stands on this prior (`TrotGait.stance_scale`) [m]."""
+        return self.trot.stance_rise_m
+
+    @property
     def reads_map(self) -> bool:
         """Whether the trot reads the terrain (`task.gait_prior=terrain_trot`): it needs `attach`."""
         return isinstance(self.trot, TerrainTrotController)

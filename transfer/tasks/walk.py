@@ -103,6 +103,7 @@ class WalkTask:
     gait_actions: bool = False  # two more actions set the trot prior's swing height and stride (gait_prior)
     min_lift: float = 0.0  # the lowest swing the gait actions ask for, as a fraction of the prior's (1: never below it)
     prior_level_gain: float = 1.0  # the prior's roll/pitch levelling of its foot heights (TrotGait.level_gain); 0: off
+    prior_stance_scale: float = 1.0  # the prior's stance height over robot.yaml's (TrotGait.stance_scale); the height reward follows it
     rewards: WalkRewards = field(default_factory=WalkRewards)
 
     def __post_init__(self) -> None:
@@ -126,6 +127,10 @@ class WalkTask:
             from robots.errors import UserError
 
             raise UserError(f"task.prior_level_gain={self.prior_level_gain:g} must be >= 0 (0: the prior does not level)")
+        if self.prior_stance_scale <= 0:
+            from robots.errors import UserError
+
+            raise UserError(f"task.prior_stance_scale={self.prior_stance_scale:g} must be > 0 (1: robot.yaml's stance)")
 
     def num_actions(self, nu: int) -> int:
         """Actions of the policy for nu actuators: a set-point offset each, and the gait's two."""
@@ -160,10 +165,12 @@ class WalkTask:
         from transfer.tasks.gait_prior import TrotPrior
 
         try:
-            return TrotPrior.build(graph, model, TrotGait(level_gain=self.prior_level_gain), min_lift=self.min_lift,
-                                   terrain=self.gait_prior == "terrain_trot")
+            gait = TrotGait(level_gain=self.prior_level_gain, stance_scale=self.prior_stance_scale)
+            return TrotPrior.build(graph, model, gait, min_lift=self.min_lift, terrain=self.gait_prior == "terrain_trot")
         except LegError as err:
             raise UserError(f"task.gait_prior=trot: {err}; or train with task.gait_prior=none") from None
+        except UserError as err:
+            raise UserError(f"task.prior_stance_scale: {err}") from None
 
     def sample_commands(self, rng: np.random.Generator, n: int) -> np.ndarray:
         """(n, 2) commands: vx and a yaw rate, or a target heading if heading_gain > 0."""
