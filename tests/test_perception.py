@@ -139,6 +139,8 @@ def test_the_perceptive_preset_turns_on_the_scan_and_the_perception_dr_and_yield
     dr = build_dr(cfg.dr)
     assert dr.perception() is not None and dr.terrain() is None and dr.terrain_levels() is not None
     assert cfg.heldout_target == "littledog_b" and cfg.task.episode_s == 15.0
+    # the trot on the map as the prior, promoted only on crossing a board
+    assert cfg.task.gait_prior == "terrain_trot" and dr.terrain_levels().promote_fraction is None
 
 
 def test_a_target_says_how_wrong_each_members_map_is_and_eval_hands_it_to_the_policy():

@@ -11,7 +11,7 @@
    `s2r train adapt=rma` (a privileged teacher and the student that infers the latent
    from proprioceptive history); `perceptive`, `s2r train preset=perceptive` on the trot
    on the map (`perceptive_overrides`: the height scan, perception DR, the terrain
-   curriculum; an hour on 2 cores). Their small checkpoints are shipped
+   curriculum; half an hour on 2 cores). Their small checkpoints are shipped
    (`checkpoints/demo/<robot>/<method>`, each with the command, config, seed and code
    revision that made it); `retrain=true` (or a robot with none shipped) trains them here
    for fixed iteration counts, so the same seed gives the same policies on any machine,

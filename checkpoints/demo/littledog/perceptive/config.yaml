@@ -4,7 +4,7 @@ task:
   _target_: transfer.tasks.walk.WalkTask
   _convert_: all
   command_vx_m_s:
-  - 0.05
+  - 0.1
   - 0.15
   command_yaw_rad_s:
   - -0.3
@@ -24,6 +24,8 @@ task:
   - 0.5
   gait_actions: true
   min_lift: 0.0
+  prior_level_gain: 0
+  prior_stance_scale: 1.0
   height_scan: true
   rewards:
     _target_: transfer.tasks.walk.WalkRewards
@@ -184,7 +186,7 @@ dr:
     - 2.0
     - 2.0
     max_start_level: 4
-    promote_fraction: 0.5
+    promote_fraction: null
     demote_fraction: 0.5
   scan_noise:
     _target_: transfer.dr.ScanNoise
@@ -217,7 +219,7 @@ policy:
     - critic
   logger: tensorboard
   algorithm:
-    class_name: PPO
+    class_name: policies.batched_values:BatchedValuePPO
     num_learning_epochs: 5
     num_mini_batches: 4
     clip_param: 0.2
@@ -249,8 +251,8 @@ policy:
     activation: elu
     obs_normalization: true
 num_envs: 512
-max_iterations: 100000
-time_budget_s: 3600
+max_iterations: 925
+time_budget_s: 5400
 eval_every: 25
 max_diverged_fraction: 0.2
 eval_episodes: 20
@@ -271,4 +273,4 @@ nthread: null
 torch_threads: 1
 torch_update_threads: 2
 dr_name: perceptive
-run_dir: outputs/train/2026-12-23_13-43-10_4525
+run_dir: outputs/train/2026-12-24_09-48-58_5161
