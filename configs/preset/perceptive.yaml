@@ -13,8 +13,9 @@ defaults:
 task:
   # 15 s episodes on the 2 x 2 m training boards; crossing the 1.4 m course takes 9.3 cm/s,
   # so the commands are 10-15 cm/s (the held-out command is 10 cm/s). With promotion on
-  # crossing, seeds 0 and 1 at 925 iterations crossed 32 and 31 % of littledog_b against
-  # 17 and 20 % with the anchors' promotion at half the board and 5-15 cm/s (docs/results.md)
+  # crossing, three seeds at 925 iterations crossed 201 of 720 littledog_b episodes (32 / 31
+  # / 20 % by seed) against 143 (17 / 20 / 23 %) with the anchors' promotion at half the
+  # board and 5-15 cm/s, Fisher p 4e-4 (docs/results.md)
   episode_s: 15.0
   command_vx_m_s: [0.10, 0.15]
   height_scan: true
