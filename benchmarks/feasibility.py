@@ -5,7 +5,7 @@
 
 The motion family is `controller=terrain_trot` (the trot on the map, no levelling) with the
 two gait actions of a perceptive policy held constant over an episode: the swing height
-(`--lifts-cm`, at most `MAX_LIFT` of the stance foot's depth below the hip, the policy's own
+(`--lifts-cm`, capped at `TrotPrior.max_lift_factor` times the prior's lift, the policy's own
 ceiling) and the stride factor (`--strides`, the policy's range is 0-2), on a grid, for every
 stance height (`--stance-scales`, times robot.yaml's: `TrotGait.stance_scale`) and gait
 period (`--periods-s`). Each member runs on its own board and Params (the target's robot,
@@ -35,7 +35,7 @@ from transfer.methods import Method
 from transfer.sim import Sim
 from transfer.stats import wilson_interval
 from transfer.targets import Target, perturb_initial_state
-from transfer.tasks.gait_prior import MAX_LIFT
+from transfer.tasks.gait_prior import TrotPrior
 
 CONFIGS = Path(__file__).resolve().parents[1] / "configs"
 
@@ -76,8 +76,8 @@ def run_candidates(target: Target, member, variant, cands: list[dict], seed: int
                   reset_hooks=[perturb_initial_state(target.perturbation)])
         trot = trot_for(variant, sim.model, stance, period)
         g = trot.gait
-        depth = float(-trot._foot0[:, 2].min())
-        lift_cm = np.array([min(cands[i]["lift_cm"], 100.0 * MAX_LIFT * depth) for i in ids])
+        top_cm = 100.0 * TrotPrior(trot, 0.0).max_lift_factor * g.step_height_m  # the policy's ceiling
+        lift_cm = np.array([min(cands[i]["lift_cm"], top_cm) for i in ids])
         stride = np.array([cands[i]["stride"] for i in ids])
         ep = run_episode(sim, HeldGait(trot, lift_cm / 100.0 / g.step_height_m, stride), target.duration_s)
         m = summarize(ep, sim.ground_height(ep.base_pos[..., 0], ep.base_pos[..., 1]), goal)
