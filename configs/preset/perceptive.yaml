@@ -6,7 +6,8 @@
 # class, an environment promoted only when it crosses its board), with periodic held-out
 # checks, for up to 60 minutes on 2 cores. Resumable (resume=true run_dir=...); three seeds:
 #   s2r train -m preset=perceptive seed=0,1,2
-# The blind control is the same run with task.height_scan=false.
+# The blind control is the same run with task.height_scan=false task.gait_prior=trot (the
+# trot on the map reads the map itself).
 defaults:
   - override /dr: perceptive
 
