@@ -58,8 +58,8 @@ class PolicyController:
     _scans: list | None = field(default=None, init=False)
     _last: np.ndarray | None = field(default=None, init=False)
     _history: np.ndarray | None = field(default=None, init=False)
-    _swing: np.ndarray | None = field(default=None, init=False)
-    _swing_steps: int = field(default=0, init=False)
+    _gait_sum: np.ndarray | None = field(default=None, init=False)  # (n, 2) swing height [m] and stride factor, summed
+    _gait_steps: int = field(default=0, init=False)
     last_obs: TensorDict | None = field(default=None, init=False)
 
     def __post_init__(self) -> None:
@@ -94,13 +94,19 @@ class PolicyController:
         self._last = None
         self._history = None
         self._scans = None
-        self._swing, self._swing_steps = None, 0
+        self._gait_sum, self._gait_steps = None, 0
 
     @property
     def mean_swing_height_m(self) -> np.ndarray | None:
         """(n,) the swing height the gait actions asked for, averaged over the episode's steps so far;
         None without gait actions."""
-        return None if self._swing is None else self._swing / max(self._swing_steps, 1)
+        return None if self._gait_sum is None else self._gait_sum[:, 0] / max(self._gait_steps, 1)
+
+    @property
+    def mean_stride_factor(self) -> np.ndarray | None:
+        """(n,) the stride factor the gait actions asked for (0-2, 1: the prior's), averaged over the
+        episode's steps so far; None without gait actions."""
+        return None if self._gait_sum is None else self._gait_sum[:, 1] / max(self._gait_steps, 1)
 
     def __call__(self, time_s: np.ndarray, qpos: np.ndarray, qvel: np.ndarray) -> np.ndarray:
         n = len(qpos)
@@ -108,7 +114,7 @@ class PolicyController:
             self._last = np.zeros((n, self.task.num_actions(self.model.nu)))
             self._history = None
             self._scans = None
-            self._swing, self._swing_steps = None, 0
+            self._gait_sum, self._gait_steps = None, 0
         cmd = np.broadcast_to(np.asarray(self.command, float), (n, 2))
         t = np.broadcast_to(np.asarray(time_s, float), (n,))
         phase = None if self.prior is None else self.prior.phase_obs(t)
@@ -128,9 +134,10 @@ class PolicyController:
         self._last = a
         joints, gait = self.task.split_actions(a, self.model.nu)
         if gait is not None and self.prior is not None:
-            lift = self.prior.gait(gait)[0] * self.prior.trot.gait.step_height_m
-            self._swing = lift if self._swing is None else self._swing + lift
-            self._swing_steps += 1
+            lift, stride = self.prior.gait(gait)
+            asked = np.stack([lift * self.prior.trot.gait.step_height_m, stride], axis=1)
+            self._gait_sum = asked if self._gait_sum is None else self._gait_sum + asked
+            self._gait_steps += 1
         if self.prior is not None and self.prior.reads_map:  # the map the scan reads, displaced alike
             self.prior.set_map_error(None if self.map_error is None
                                      else np.broadcast_to(np.asarray(self.map_error, float), (n, 4)))

@@ -89,6 +89,7 @@ def test_eval_rows_carry_the_swing_height_the_gait_actions_asked_for():
         def act(obs):
             a = torch.zeros(len(obs["policy"]), nu + 2)
             a[:, nu] = lift_action
+            a[:, nu + 1] = lift_action / 2  # the stride action: a factor 1 + a of the prior's stride
             return a
         act.eval = lambda: None
         return act
@@ -104,6 +105,7 @@ def test_eval_rows_carry_the_swing_height_the_gait_actions_asked_for():
         expected = 100 * prior.gait(np.array([[action, 0.0]]))[0][0] * prior.trot.gait.step_height_m
         assert len(rows) == 4
         assert [r["swing_height_cm"] for r in rows] == pytest.approx([expected] * 4)
+        assert [r["stride_factor"] for r in rows] == pytest.approx([1.0 + action / 2] * 4)
     assert expected == pytest.approx(1.25, abs=0.01)  # half LittleDog's 2.5 cm swing at -0.5, no floor
 
 

@@ -8,8 +8,9 @@ environment on its member's model (board and Params compiled in, `Sim(models=...
 a seeded initial-state perturbation per episode. An episode succeeds when the robot does not fall and crosses the board (or
 makes `target.success_distance_m` of forward progress) within `target.duration_s`. The return
 is the velocity-tracking return of the walking task, ∫ exp(−(vx − v_cmd)²/σ²) dt with
-σ = 5 cm/s, until the fall. A policy with gait actions also gives `swing_height_cm`: the
-swing height it asked for, averaged over the episode (null for every other controller).
+σ = 5 cm/s, until the fall. A policy with gait actions also gives `swing_height_cm` and
+`stride_factor`: the swing height and the stride factor (0-2, 1: the prior's) it asked for,
+averaged over the episode (null for every other controller).
 Rows go to `transfer.report` for intervals and tests.
 """
 
@@ -70,6 +71,7 @@ def evaluate(
             controller.scan_latency_steps = int(round(target.scan_latency_s / sim.dt))
         ep = run_episode(sim, controller, target.duration_s)
         swing = getattr(controller, "mean_swing_height_m", None)  # a policy with gait actions
+        stride = getattr(controller, "mean_stride_factor", None)
         ground = sim.ground_height(ep.base_pos[..., 0], ep.base_pos[..., 1])
         for j, k in enumerate(ks):
             member = target.members[k]
@@ -80,7 +82,7 @@ def evaluate(
             m = summarize(sub, ground[:, envs], goal)
             lift = None if swing is None else swing[envs]
             rows += _rows(graph.name, target, member, method, m, _tracking_return(sub, target.command_speed_cm_s / 100.0, m),
-                          lift)
+                          lift, None if stride is None else stride[envs])
             done += 1
             log.info("[%d/%d] %s %s: success %d/%d, %.2f cm/s, falls %d%s", done, len(target.members), method,
                      member.name, m["crossed"].sum(), episodes, measured_mean(m["speed_cm_s"]), m["fell"].sum(),
@@ -100,7 +102,7 @@ def member_model(variant: BodyGraph, member) -> mujoco.MjModel:
 
 
 def _rows(robot: str, target: Target, member, method: str, m: dict, ret: np.ndarray,
-          swing_m: np.ndarray | None = None) -> list[dict]:
+          swing_m: np.ndarray | None = None, stride: np.ndarray | None = None) -> list[dict]:
     out = []
     for e in range(len(ret)):
         out.append({
@@ -112,6 +114,7 @@ def _rows(robot: str, target: Target, member, method: str, m: dict, ret: np.ndar
             "tracking_error_cm_s": float(abs(m["speed_cm_s"][e] - target.command_speed_cm_s)),
             "return": float(ret[e]), "energy_j": float(m["energy_j"][e]),
             "swing_height_cm": None if swing_m is None else float(100 * swing_m[e]),
+            "stride_factor": None if stride is None else float(stride[e]),
         })
     return out
 
