@@ -191,3 +191,58 @@ def test_a_stance_beyond_the_legs_reach_is_one_line():
         WalkTask(prior_stance_scale=1.3).prior(graph, model)
     with pytest.raises(UserError, match="task.prior_stance_scale=0 must be > 0"):
         WalkTask(prior_stance_scale=0.0)
+
+
+def test_held_gait_actions_change_only_at_a_half_cycle_and_a_new_episode_starts_over():
+    from transfer.tasks.gait_prior import GaitHold
+
+    hold = GaitHold(period_s=0.3)
+    lift, stride, before = hold(np.zeros(2), np.array([2.0, 0.5]), np.array([1.5, 1.0]))
+    np.testing.assert_allclose([lift, stride, before], [[2.0, 0.5], [1.5, 1.0], [1.5, 1.0]])
+    # within the first half-cycle new actions are ignored
+    lift, stride, _ = hold(np.full(2, 0.14), np.array([0.0, 3.0]), np.array([0.2, 2.0]))
+    np.testing.assert_allclose([lift, stride], [[2.0, 0.5], [1.5, 1.0]])
+    # at the boundary (one env there, one not yet) the new half-cycle reads them, keeping the stride before
+    lift, stride, before = hold(np.array([0.15, 0.149]), np.array([0.0, 3.0]), np.array([0.2, 2.0]))
+    np.testing.assert_allclose([lift, stride, before], [[0.0, 0.5], [0.2, 1.0], [1.5, 1.0]])
+    # env 0's time runs back: a new episode, whose stride before is its first
+    lift, stride, before = hold(np.array([0.0, 0.16]), np.array([1.0, 1.0]), np.array([0.7, 0.9]))
+    np.testing.assert_allclose([lift, stride, before], [[1.0, 1.0], [0.7, 0.9], [0.7, 1.0]])
+
+
+class FlatMap:
+    """A constructed map with no relief (each row one environment)."""
+
+    def ground_height_rows(self, x, y, ids=None):
+        return np.zeros(np.shape(x))
+
+
+@pytest.mark.parametrize("terrain", [False, True])
+def test_a_held_stride_moves_the_feet_without_a_jump_and_the_swing_lands_where_it_was_asked(terrain):
+    graph = load_robot("littledog")
+    model = graph.compile()
+    prior = WalkTask(gait_actions=True, gait_hold=True,
+                     gait_prior="terrain_trot" if terrain else "trot").prior(graph, model)
+    prior.attach(FlatMap())
+    qpos, qvel = model.key("nominal").qpos[None].copy(), np.zeros((1, model.nv))
+    cmd = np.array([[prior.nominal_speed_m_s, 0.0]])  # a command scale of 1
+    half, dt = 0.5 * prior.trot.period_s, 0.002
+    strides = {0: 0.0, 1: 1.0, 2: -0.5, 3: 0.0}  # stride actions per half-cycle, set again every step
+    fore = []
+    for t in np.arange(0.0, 4 * half - 1e-9, dt):
+        a = np.array([[0.0, strides[int(t / half + 1e-9)]]])
+        prior.ctrl(np.array([t]), qpos, cmd, a, qvel)
+        h = prior.hold
+        fore.append(prior.trot.plan(np.array([t]), qpos, qvel, h.stride, h.lift, h.stride_before)[0, :, 0])
+    fore = np.array(fore)  # (T, legs) the fore targets the set-points were made of
+    L = prior.trot.gait.step_length_m
+    # no jump anywhere: a step moves a foot at most as fast as the longest swing does
+    assert np.abs(np.diff(fore, axis=0)).max() < 2.0 * L * np.pi / 2 * dt / half
+    # at each half-cycle's end the feet stand at -+ half of that half-cycle's stride
+    for k, factor in strides.items():
+        end = int(round((k + 1) * half / dt)) - 1
+        np.testing.assert_allclose(np.abs(fore[end]), 0.5 * L * (1.0 + factor), atol=0.03 * L)
+    if terrain:  # the footholds are sought where the held swing lands: the mean of its two strides
+        span = prior.trot._swing_span(1, np.array([2.0]), np.array([1.0]))
+        np.testing.assert_allclose(span, [[1.5 * L]])
+        assert prior.trot._swing_span(1, np.array([2.0]), None) == L  # a per-step stride: the trot's own

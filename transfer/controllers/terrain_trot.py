@@ -92,24 +92,39 @@ class TerrainTrotController(TrotController):
         h = map_ground(self._sim, x.reshape(rows, -1), y.reshape(rows, -1), self.map_error, ids)
         return h.reshape(shape)
 
-    def plan(self, time_s, qpos, qvel, stride_scale=None, lift_scale=None) -> np.ndarray:
-        targets = super().plan(time_s, qpos, qvel, stride_scale, lift_scale)
+    def plan(self, time_s, qpos, qvel, stride_scale=None, lift_scale=None, stride_from_scale=None) -> np.ndarray:
+        targets = super().plan(time_s, qpos, qvel, stride_scale, lift_scale, stride_from_scale)
         if self._sim is None:
             raise UserError("controller=terrain_trot needs the map: run it through transfer.episodes.run_episode "
                             "(s2r eval, s2r rollout), or attach(sim) first")
         targets = targets.copy()
-        shift = self.foothold_shift(time_s, qpos, qvel, targets)
+        span = self._swing_span(len(qpos), stride_scale, stride_from_scale)
+        shift = self.foothold_shift(time_s, qpos, qvel, targets, span)
         targets[..., 0] += shift
         assert self._shift is not None
-        targets[..., 2] += self.terrain_offsets(time_s, qpos, targets, self._shift - shift)
+        targets[..., 2] += self.terrain_offsets(time_s, qpos, targets, self._shift - shift, span)
         return targets
 
-    def foothold_shift(self, time_s: np.ndarray, qpos: np.ndarray, qvel: np.ndarray, targets: np.ndarray) -> np.ndarray:
+    def _swing_span(self, n: int, stride_scale, stride_from_scale) -> np.ndarray | float:
+        """How far a swing carries a foot along its path [m], (n, 1) or a float: the stride of the
+        trot, or, with a stride held per half-cycle (stride_from_scale), the mean of the stride it
+        leaves and the one it lands on. A stride that changes every step has no landing known at
+        lift-off: the unscaled stride stands for it."""
+        g = self.gait
+        assert g.step_length_m is not None
+        if stride_from_scale is None or stride_scale is None:
+            return g.step_length_m
+        return 0.5 * g.step_length_m * (np.asarray(stride_scale) + np.asarray(stride_from_scale))[:, None]
+
+    def foothold_shift(self, time_s: np.ndarray, qpos: np.ndarray, qvel: np.ndarray, targets: np.ndarray,
+                       span: np.ndarray | float | None = None) -> np.ndarray:
         """(nenv, legs) fore shifts [m] of the feet's paths: at each lift-off a foot picks the nearest
         landing spot whose ground is level under it (no edge within a radius and a margin), shifted
-        by up to `FOOTHOLD_SHIFTS` leg lengths, blends to it over the swing and holds it through stance."""
+        by up to `FOOTHOLD_SHIFTS` leg lengths, blends to it over the swing and holds it through stance.
+        span: how far the swing carries the foot (`_swing_span`; None: the trot's stride)."""
         g = self.gait
         assert g.step_length_m is not None and g.period_s is not None
+        span = g.step_length_m if span is None else span
         n, legs = targets.shape[:2]
         swing, progress = self._swing(time_s)
         if self._shift is None or self._shift.shape != (n, legs):
@@ -125,7 +140,8 @@ class TerrainTrotController(TrotController):
             v = c[:, 0] * qvel[rows, self._vel_adr] + s[:, 0] * qvel[rows, self._vel_adr + 1]
             tx, ty = self._world(q, c, s, t[..., :2])
             # where the trot would land: its stride on, plus the body's travel over the swing
-            land = g.step_length_m + np.maximum(v, 0.0)[:, None] * (1.0 - g.duty) * g.period_s
+            reach = span[rows] if isinstance(span, np.ndarray) else span
+            land = reach + np.maximum(v, 0.0)[:, None] * (1.0 - g.duty) * g.period_s
             shifts = self.legs.leg_length_m * np.array(FOOTHOLD_SHIFTS)  # (C,) in order of preference
             r = self._radius[None, :, None, None]
             foot = np.linspace(-1.0, 1.0, 5) * (r + FOOTHOLD_MARGIN_M)  # (1, legs, 1, 5)
@@ -161,11 +177,13 @@ class TerrainTrotController(TrotController):
         return base[:, :1] + c * local[..., 0] - s * local[..., 1], base[:, 1:2] + s * local[..., 0] + c * local[..., 1]
 
     def terrain_offsets(self, time_s: np.ndarray, qpos: np.ndarray, targets: np.ndarray,
-                        shift_left: np.ndarray | float = 0.0) -> np.ndarray:
+                        shift_left: np.ndarray | float = 0.0, span: np.ndarray | float | None = None) -> np.ndarray:
         """(nenv, legs) heights [m] added to the hip-frame foot targets (module docstring); shift_left
-        (nenv, legs): how much further each foot's foothold lies than its target's path [m]."""
+        (nenv, legs): how much further each foot's foothold lies than its target's path [m]; span:
+        how far a swing carries a foot (`_swing_span`; None: the trot's stride)."""
         g = self.gait
         assert g.step_length_m is not None and g.period_s is not None
+        span = g.step_length_m if span is None else span
         c, s = self._heading(qpos)
         foot = leg_fk(qpos[:, self._leg_qpos], self.legs)  # where the feet are, (n, legs, 3)
         ax, ay = self._world(qpos, c, s, foot[..., :2])
@@ -173,7 +191,7 @@ class TerrainTrotController(TrotController):
         swing, s_swing = self._swing(time_s)
         # a swing foot's path: from where it is (one radius behind) to where it lands, what is
         # left of the trot's -cos travel (at most two strides) past its target, one radius on
-        left = np.where(swing, g.step_length_m * (1.0 + np.cos(np.pi * s_swing)) + shift_left, 0.0)
+        left = np.where(swing, span * (1.0 + np.cos(np.pi * s_swing)) + shift_left, 0.0)
         r = self._radius
         start = (ax - tx) * c + (ay - ty) * s - r  # along the heading, from the target
         ahead = np.linspace(0.0, 1.0, PATH_SAMPLES)

@@ -172,9 +172,11 @@ class TrotController:
         logger.debug("trot %s, legs %s", gait, self.legs)
 
     def foot_targets(self, time_s: np.ndarray, qpos: np.ndarray, stride_scale: np.ndarray | None = None,
-                     lift_scale: np.ndarray | None = None) -> np.ndarray:
+                     lift_scale: np.ndarray | None = None, stride_from_scale: np.ndarray | None = None) -> np.ndarray:
         """Foot-centre targets in the hip frames [m], (nenv, n, 3); stride_scale and lift_scale (nenv,)
-        scale L and the swing height."""
+        scale L and the swing height. stride_from_scale (nenv,): the scale of the half-cycle before
+        (duty 0.5), so that every foot travels from ±L_from/2 to ∓L/2 without a jump when the
+        stride changes at a half-cycle (`transfer.tasks.gait_prior.GaitHold`)."""
         g = self.gait
         assert g.step_length_m is not None and g.period_s is not None and g.step_height_m is not None
         w, x, y, z = np.moveaxis(qpos[:, self._quat_adr : self._quat_adr + 4], -1, 0)
@@ -186,13 +188,19 @@ class TrotController:
             * ramp[:, None]
             * (1.0 + g.heading_gain * np.clip(yaw, -0.3, 0.3)[:, None] * self._left)
         )  # (nenv, n)
+        base_stride = stride
         if stride_scale is not None:
             stride = stride * np.asarray(stride_scale)[:, None]
         phase = np.mod(time_s[:, None] / g.period_s + self._phase, 1.0)
         stance = phase < g.duty
         s_stance = phase / g.duty
         s_swing = (phase - g.duty) / (1.0 - g.duty)
-        fore = np.where(stance, 0.5 - s_stance, -0.5 * np.cos(np.pi * s_swing)) * stride
+        if stride_from_scale is None:
+            fore = np.where(stance, 0.5 - s_stance, -0.5 * np.cos(np.pi * s_swing)) * stride
+        else:  # from +-L_from/2 (where the half-cycle before left the foot) to -+L/2
+            start = 0.5 * base_stride * np.asarray(stride_from_scale)[:, None]
+            span = start + 0.5 * stride
+            fore = np.where(stance, start - s_stance * span, -start + span * 0.5 * (1.0 - np.cos(np.pi * s_swing)))
         lift = np.where(stance, 0.0, g.step_height_m * np.sin(np.pi * s_swing))
         if lift_scale is not None:
             lift = lift * np.asarray(lift_scale)[:, None]
@@ -207,21 +215,24 @@ class TrotController:
         return targets
 
     def __call__(self, time_s: np.ndarray, qpos: np.ndarray, qvel: np.ndarray,
-                 stride_scale: np.ndarray | None = None, lift_scale: np.ndarray | None = None) -> np.ndarray:
+                 stride_scale: np.ndarray | None = None, lift_scale: np.ndarray | None = None,
+                 stride_from_scale: np.ndarray | None = None) -> np.ndarray:
         """(nenv,), (nenv, nq), (nenv, nv) -> (nenv, nu) joint position set-points [rad].
 
         time_s is the time since the gait started [s] (a scalar broadcasts); qvel is
         read only by speed feedback (`TrotGait.speed_gain`); stride_scale (nenv,) scales
-        each environment's stride (0: trot in place), lift_scale (nenv,) its swing height.
+        each environment's stride (0: trot in place), lift_scale (nenv,) its swing height,
+        stride_from_scale (nenv,) the stride of the half-cycle before (`foot_targets`).
         """
         qpos = np.asarray(qpos, dtype=float)
         if qpos.ndim != 2:
             raise ValueError(f"qpos must be (nenv, nq), got shape {qpos.shape}")
         time_s = np.broadcast_to(np.asarray(time_s, dtype=float), qpos.shape[:1])
-        return self.set_points(self.plan(time_s, qpos, qvel, stride_scale, lift_scale))
+        return self.set_points(self.plan(time_s, qpos, qvel, stride_scale, lift_scale, stride_from_scale))
 
     def plan(self, time_s: np.ndarray, qpos: np.ndarray, qvel: np.ndarray,
-             stride_scale: np.ndarray | None = None, lift_scale: np.ndarray | None = None) -> np.ndarray:
+             stride_scale: np.ndarray | None = None, lift_scale: np.ndarray | None = None,
+             stride_from_scale: np.ndarray | None = None) -> np.ndarray:
         """Foot-centre targets in the hip frames [m], (nenv, n, 3), with the speed and placement feedback."""
         g = self.gait
         feedback_on = self.walk_speed_m_s > 0 and (g.speed_gain > 0 or g.placement_gain > 0)
@@ -234,7 +245,9 @@ class TrotController:
         if feedback_on and g.speed_gain > 0:
             feedback = np.clip(1.0 + g.speed_gain * (1.0 - v / self.walk_speed_m_s), 0.0, 2.0)
             stride_scale = feedback if stride_scale is None else feedback * np.asarray(stride_scale)
-        targets = self.foot_targets(time_s, qpos, stride_scale, lift_scale)
+        if stride_from_scale is not None and g.duty != 0.5:
+            raise ValueError(f"a stride held per half-cycle needs a pure trot (duty 0.5), got duty {g.duty:g}")
+        targets = self.foot_targets(time_s, qpos, stride_scale, lift_scale, stride_from_scale)
         if feedback_on and g.placement_gain > 0:
             assert g.step_length_m is not None and g.period_s is not None
             ramp = np.clip(time_s / g.ramp_s, 0.0, 1.0) if g.ramp_s > 0 else np.ones_like(time_s)

@@ -22,6 +22,11 @@ actions in [-1, 1] after clipping, mapped linearly from the prior's own size at 
 modulates its generator. Below 0 the lift falls to `min_lift` of the prior's (0: a shuffle;
 1: the prior's lift is the lowest, so that a policy cannot learn to drag its feet, as the
 perceptive and blind LittleDog policies did with 0: 0-0.7 cm swings, docs/results.md).
+With `hold=True` (`task.gait_hold`) the gait actions are read once per half-cycle, when a
+diagonal pair lifts off, and held through that swing (`GaitHold`): an exploring policy's
+per-step noise then makes one coherent swing height and stride per step of the gait rather
+than a foot target that jitters within each swing, and the stride moves from the one before
+without a jump (`TrotController.foot_targets`).
 """
 
 from __future__ import annotations
@@ -40,34 +45,76 @@ within the knee's range (LittleDog: 8.0 cm of its 12.4 cm stance depth, the knee
 -2.6 rad limit; 0.7 would pass it)."""
 
 
+class GaitHold:
+    """The swing height and stride of each environment, read at the start of each half-cycle of
+    the trot (when a diagonal pair lifts off) and held until the next; the stride before kept.
+
+        hold = GaitHold(period_s)
+        lift, stride, stride_before = hold(time_s, lift, stride)   # (n,) each, every control step
+
+    An environment whose time runs back (a new episode) starts over: its stride before is its first.
+    """
+
+    def __init__(self, period_s: float):
+        self.half_s = 0.5 * period_s
+        self.index = np.zeros(0, dtype=np.int64)  # (n,) the half-cycle each holds, -1: none yet
+        self.lift = np.zeros(0)
+        self.stride = np.zeros(0)
+        self.stride_before = np.zeros(0)
+
+    def __call__(self, time_s: np.ndarray, lift: np.ndarray, stride: np.ndarray
+                 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        n = len(lift)
+        if len(self.index) != n:
+            self.index = np.full(n, -1, dtype=np.int64)
+            self.lift, self.stride, self.stride_before = np.ones(n), np.ones(n), np.ones(n)
+        # 1e-9: a control step that lands on a boundary reads as the new half-cycle
+        k = np.floor(np.broadcast_to(np.asarray(time_s, float), (n,)) / self.half_s + 1e-9).astype(np.int64)
+        new = k != self.index
+        if new.any():
+            restart = new & ((self.index < 0) | (k < self.index))
+            self.stride_before = np.where(new, np.where(restart, stride, self.stride), self.stride_before)
+            self.stride = np.where(new, stride, self.stride)
+            self.lift = np.where(new, lift, self.lift)
+            self.index = k
+        return self.lift.copy(), self.stride.copy(), self.stride_before.copy()
+
+
 @dataclass(frozen=True)
 class TrotPrior:
     trot: TrotController
     nominal_speed_m_s: float  # the speed the unscaled stride gives (measured: 0.65 of no-slip)
     min_lift: float = 0.0  # the lift factor at gait action -1 (1: never below the prior's swing)
+    hold: GaitHold | None = None  # the gait actions held per half-cycle (`GaitHold`), or read every step
 
     @staticmethod
-    def build(graph, model, gait: TrotGait | None = None, min_lift: float = 0.0, terrain: bool = False) -> TrotPrior:
+    def build(graph, model, gait: TrotGait | None = None, min_lift: float = 0.0, terrain: bool = False,
+              hold: bool = False) -> TrotPrior:
         """The trot of graph's legs (sizes scaled to them); LegError if it has none the trot can drive.
-        terrain: the trot on the map (`TerrainTrotController`), which needs `attach(sim)`."""
+        terrain: the trot on the map (`TerrainTrotController`), which needs `attach(sim)`; hold: the
+        gait actions are held per half-cycle (`GaitHold`)."""
         kind = TerrainTrotController if terrain else TrotController
         trot = kind(graph, model, dataclasses.replace(gait or TrotGait(), heading_gain=0.0, ramp_s=0.0))
         g = trot.gait
         assert g.step_length_m is not None and g.period_s is not None
-        return TrotPrior(trot, 0.65 * g.step_length_m / (g.duty * g.period_s), min_lift)
+        return TrotPrior(trot, 0.65 * g.step_length_m / (g.duty * g.period_s), min_lift,
+                         GaitHold(g.period_s) if hold else None)
 
     def ctrl(self, time_s: np.ndarray, qpos: np.ndarray, command: np.ndarray,
              gait: np.ndarray | None = None, qvel: np.ndarray | None = None) -> np.ndarray:
-        """Set-points of the trot at the commanded speed; gait (n, 2) actions modulate lift and stride;
-        qvel (n, nv): the terrain trot's footholds lead the body's travel (the trot's feedback is off)."""
+        """Set-points of the trot at the commanded speed; gait (n, 2) actions modulate lift and stride
+        (held per half-cycle with `hold`); qvel (n, nv): the terrain trot's footholds lead the body's
+        travel (the trot's feedback is off)."""
         scale = np.clip(command[:, 0] / self.nominal_speed_m_s, 0.0, 2.0)
-        lift = None
+        lift, before = None, None
         if gait is not None:
             lift, stride = self.gait(gait)
             scale = np.clip(scale * stride, 0.0, 2.0)
+            if self.hold is not None:
+                lift, scale, before = self.hold(time_s, lift, scale)
         if qvel is None:
             qvel = np.zeros((len(qpos), self.trot._vel_adr + 6))
-        return self.trot(time_s, qpos, qvel, stride_scale=scale, lift_scale=lift)
+        return self.trot(time_s, qpos, qvel, stride_scale=scale, lift_scale=lift, stride_from_scale=before)
 
     @property
     def stance_rise_m(self) -> float:
@@ -90,9 +137,11 @@ class TrotPrior:
             self.trot.map_error = map_error
 
     def reset(self, ids: np.ndarray) -> None:
-        """Environments ids start an episode (the terrain trot's footholds)."""
+        """Environments ids start an episode (the terrain trot's footholds, the held gait)."""
         if isinstance(self.trot, TerrainTrotController):
             self.trot.reset(ids)
+        if self.hold is not None and len(self.hold.index):
+            self.hold.index[ids] = -1
 
     def gait(self, actions: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(lift factor, stride factor), (n,) each, of gait actions (n, 2) clipped to [-1, 1].

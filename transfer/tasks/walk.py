@@ -13,7 +13,8 @@ the trot on the map (`gait_prior: terrain_trot`: terrain-following feet, level f
 swings over the ground ahead, read from the same map as the height scan) or the nominal
 pose (`gait_prior: none`). With `gait_actions`, two more actions set the
 prior's swing height and stride each step (`TrotPrior.gait`), so the policy can step
-over obstacles the prior's lift would stub.
+over obstacles the prior's lift would stub; with `gait_hold` they are read once per
+half-cycle, at a pair's lift-off, and held through its swing (`GaitHold`).
 
 Observation `policy` (the deployable one, proprioception only), per environment:
   base angular velocity in the base frame (3) [rad/s] · gravity direction in the base
@@ -102,6 +103,7 @@ class WalkTask:
     height_scan: bool = False  # the policy also sees the terrain around the base (transfer.height_scan)
     gait_actions: bool = False  # two more actions set the trot prior's swing height and stride (gait_prior)
     min_lift: float = 0.0  # the lowest swing the gait actions ask for, as a fraction of the prior's (1: never below it)
+    gait_hold: bool = False  # the gait actions are read at each half-cycle's lift-off and held through it (GaitHold)
     prior_level_gain: float = 1.0  # the prior's roll/pitch levelling of its foot heights (TrotGait.level_gain); 0: off
     prior_stance_scale: float = 1.0  # the prior's stance height over robot.yaml's (TrotGait.stance_scale); the height reward follows it
     rewards: WalkRewards = field(default_factory=WalkRewards)
@@ -119,6 +121,10 @@ class WalkTask:
             from robots.errors import UserError
 
             raise UserError("task.gait_actions=true modulates the trot prior: it needs task.gait_prior=trot or terrain_trot")
+        if self.gait_hold and not self.gait_actions:
+            from robots.errors import UserError
+
+            raise UserError("task.gait_hold=true holds the gait actions per half-cycle: it needs task.gait_actions=true")
         if not 0.0 <= self.min_lift <= 1.0:
             from robots.errors import UserError
 
@@ -166,7 +172,8 @@ class WalkTask:
 
         try:
             gait = TrotGait(level_gain=self.prior_level_gain, stance_scale=self.prior_stance_scale)
-            return TrotPrior.build(graph, model, gait, min_lift=self.min_lift, terrain=self.gait_prior == "terrain_trot")
+            return TrotPrior.build(graph, model, gait, min_lift=self.min_lift, terrain=self.gait_prior == "terrain_trot",
+                                   hold=self.gait_hold)
         except LegError as err:
             raise UserError(f"task.gait_prior=trot: {err}; or train with task.gait_prior=none") from None
         except UserError as err:
