@@ -19,11 +19,13 @@ level 0; after each chunk the level is updated with the chunk's no-fall rate,
 an episode, so a fraction of the episodes that ended would count the early time-outs of
 the randomized episode lengths), and the env restarts under the widened DR when the
 width factor changes (new boards when the terrain's difficulty does). The history rows
-carry `curriculum_factor` and `train_no_fall`. A resumed run starts the curriculum anew.
+carry `curriculum_factor` and `train_no_fall`. A resumed run starts that curriculum anew.
 
 With a DR's per-environment terrain curriculum (`transfer.dr.TerrainLevels`), each row
 carries `terrain_levels`: per class and row, the episodes that ended there in the chunk
-and the share promoted, and how many environments hold each row. With a `HeldoutCheck`
+and the share promoted, and how many environments hold each row. Each environment's
+class, row and board are written after every chunk (`terrain_levels.json`), and a
+resumed run with the same number of environments puts them back there. With a `HeldoutCheck`
 (`policies.heldout_check`), every `every`-th chunk also evaluates the policy on the
 held-out target (`heldout`, `heldout_success`); that is a measurement only.
 
@@ -176,6 +178,8 @@ def train(runner, env, graph, task, out: Path, budget: TrainBudget, walk: WalkCh
     # rows of chunks after the checkpoint resumed from (a kill between a chunk and its save) are redone
     state.history = [r for r in state.history if r["iteration"] <= start_it]
     header = _run_header(out)
+    if start_it > 0:
+        _restore_levels(env, out)
     curriculum = _Curriculum.of(env, seed)
     t0 = time.perf_counter()
     wall0 = state.wall_time_s
@@ -221,6 +225,8 @@ def train(runner, env, graph, task, out: Path, budget: TrainBudget, walk: WalkCh
             state.time_to_walk_s = wall
         state.wall_time_s = wall
         state.save(out)
+        if getattr(env, "levels", None) is not None:
+            write_json(out / LEVELS_FILE, env.levels.state_dict(), indent=None)
         write_chunk(runner, row, state.time_to_walk_s)
         write_json(out / "results.json", {**header, **_result(state, it, steps_per_it), "complete": False})
         done = max((it - start_it) / budget.max_iterations, (wall - wall0) / budget.time_budget_s)
@@ -245,6 +251,23 @@ def train(runner, env, graph, task, out: Path, budget: TrainBudget, walk: WalkCh
             log.info(f"time budget of {budget.time_budget_s:g} s reached")
             break
     return {**_result(state, completed_iterations(runner), steps_per_it), "complete": True}
+
+
+LEVELS_FILE = "terrain_levels.json"
+"""Each environment's class, row and board of the terrain curriculum after the last chunk."""
+
+
+def _restore_levels(env, out: Path) -> None:
+    """A resumed run's environments back on the curriculum rows they had reached (`LEVELS_FILE`)."""
+    path = out / LEVELS_FILE
+    if getattr(env, "levels", None) is None or not path.exists():
+        return
+    try:
+        env.restore_levels(json.loads(path.read_text()))
+    except (ValueError, json.JSONDecodeError) as err:
+        log.warning(f"{path}: {err}; the terrain curriculum starts anew")
+        return
+    log.info(f"terrain curriculum resumed from {path} (mean row {env.levels.level.mean():.2f})")
 
 
 def _result(state: TrainState, iterations: int, steps_per_it: int) -> dict:

@@ -121,3 +121,38 @@ def test_an_episode_that_crosses_its_board_ends_as_a_time_out_and_is_promoted():
     assert dones[0] == 1 and extras["time_outs"][0]
     assert env.levels.level[0] == 1 and env.sim.terrains[0].height_cm > env.sim.terrains[1].height_cm
     assert not dones[1:].any()
+
+
+def test_a_resumed_curriculum_puts_every_environment_back_on_its_row_and_a_misfit_state_is_refused():
+    env = _levels_env()
+    env.levels.level[:] = [2, 1, 0, 2]
+    state = env.levels.state_dict()
+    fresh = _levels_env()
+    assert list(fresh.levels.level) == [0, 0, 0, 0]
+    fresh.restore_levels(state)
+    assert list(fresh.levels.level) == [2, 1, 0, 2]
+    pool = fresh._pool
+    assert fresh.sim.terrains == [pool[i] for i in fresh.levels.board_ids()]
+    assert fresh.sim.terrains[0].height_cm > fresh.sim.terrains[1].height_cm > fresh.sim.terrains[2].height_cm
+    assert np.all(fresh._ep_len == 0)  # new episodes on the restored boards
+    with pytest.raises(ValueError, match="level needs 4 values in \\[0, 3\\)"):
+        fresh.restore_levels({**state, "level": [0, 1, 2, 3]})
+    with pytest.raises(ValueError, match="cls needs 4 values"):
+        fresh.restore_levels({**state, "cls": [0, 1]})
+    assert list(fresh.levels.level) == [2, 1, 0, 2]  # a refused state changes nothing
+
+
+def test_a_resumed_training_reads_the_curriculum_file_and_starts_anew_on_one_that_does_not_fit(tmp_path, caplog):
+    from policies.training import LEVELS_FILE, _restore_levels
+    from transfer.files import write_json
+
+    env = _levels_env()
+    env.levels.level[:] = [1, 2, 1, 0]
+    write_json(tmp_path / LEVELS_FILE, env.levels.state_dict())
+    resumed = _levels_env()
+    _restore_levels(resumed, tmp_path)
+    assert list(resumed.levels.level) == [1, 2, 1, 0]
+    bigger = _levels_env(num_envs=6)  # a resume with another num_envs
+    with caplog.at_level("WARNING"):
+        _restore_levels(bigger, tmp_path)
+    assert list(bigger.levels.level) == [0] * 6 and "starts anew" in caplog.text

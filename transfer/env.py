@@ -238,6 +238,16 @@ class LocomotionEnv(VecEnv):
         return (self._tensordict(self._obs), torch.as_tensor(reward, dtype=torch.float32),
                 torch.as_tensor(done, dtype=torch.long), extras)
 
+    def restore_levels(self, state: dict) -> None:
+        """Put every environment back on the class, row and board of `LevelState.state_dict` (a resumed
+        run's curriculum) and start new episodes there; ValueError if the state does not fit."""
+        if self.levels is None:
+            raise ValueError("restore_levels: this env has no terrain curriculum")
+        self.levels.load_state_dict(state)
+        ids = np.arange(self.num_envs)
+        self.sim.set_boards(ids, [self._pool[i] for i in self.levels.board_ids(ids)])
+        self._restart()
+
     def level_report(self) -> dict | None:
         """Success per class and row of the terrain curriculum since the last call (`LevelState.report`), or None."""
         return None if self.levels is None else self.levels.report()

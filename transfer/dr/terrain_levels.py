@@ -167,6 +167,23 @@ class LevelState:
         self.variant = rng.integers(0, term.boards_per_level, num_envs)
         self._counts = np.zeros((len(term.classes), term.levels, 2), dtype=np.int64)  # episodes, promoted
 
+    def state_dict(self) -> dict[str, list[int]]:
+        """Each environment's class, row and board variant, to restore a resumed run's curriculum."""
+        return {"cls": self.cls.tolist(), "level": self.level.tolist(), "variant": self.variant.tolist()}
+
+    def load_state_dict(self, state: dict) -> None:
+        """Take the classes, rows and variants of `state_dict`; ValueError if they do not fit this curriculum."""
+        t = self.term
+        limits = {"cls": len(t.classes), "level": t.levels, "variant": t.boards_per_level}
+        arrays = {}
+        for key, top in limits.items():
+            a = np.asarray(state.get(key, ()), dtype=np.int64)
+            if a.shape != self.cls.shape or (a.size and (a.min() < 0 or a.max() >= top)):
+                raise ValueError(f"terrain levels: {key} needs {len(self.cls)} values in [0, {top}), "
+                                 f"got {a.size} in [{a.min() if a.size else '-'}, {a.max() if a.size else '-'}]")
+            arrays[key] = a
+        self.cls, self.level, self.variant = arrays["cls"], arrays["level"], arrays["variant"]
+
     def board_ids(self, ids: np.ndarray | None = None) -> np.ndarray:
         """Index into `term.boards()` of each environment's board (of ids, default all)."""
         sel = slice(None) if ids is None else np.asarray(ids)
