@@ -26,7 +26,8 @@ With `hold=True` (`task.gait_hold`) the gait actions are read once per half-cycl
 diagonal pair lifts off, and held through that swing (`GaitHold`): an exploring policy's
 per-step noise then makes one coherent swing height and stride per step of the gait rather
 than a foot target that jitters within each swing, and the stride moves from the one before
-without a jump (`TrotController.foot_targets`).
+without a jump (`TrotController.foot_targets`). Measured on LittleDog's preset, the held
+lift still falls to a shuffle on the terrain trot (docs/results.md).
 """
 
 from __future__ import annotations
