@@ -243,6 +243,6 @@ def test_a_held_stride_moves_the_feet_without_a_jump_and_the_swing_lands_where_i
         end = int(round((k + 1) * half / dt)) - 1
         np.testing.assert_allclose(np.abs(fore[end]), 0.5 * L * (1.0 + factor), atol=0.03 * L)
     if terrain:  # the footholds are sought where the held swing lands: the mean of its two strides
-        span = prior.trot._swing_span(1, np.array([2.0]), np.array([1.0]))
+        span = prior.trot._swing_span(np.array([2.0]), np.array([1.0]))
         np.testing.assert_allclose(span, [[1.5 * L]])
-        assert prior.trot._swing_span(1, np.array([2.0]), None) == L  # a per-step stride: the trot's own
+        assert prior.trot._swing_span(np.array([2.0]), None) == L  # a per-step stride: the trot's own

@@ -98,14 +98,14 @@ class TerrainTrotController(TrotController):
             raise UserError("controller=terrain_trot needs the map: run it through transfer.episodes.run_episode "
                             "(s2r eval, s2r rollout), or attach(sim) first")
         targets = targets.copy()
-        span = self._swing_span(len(qpos), stride_scale, stride_from_scale)
+        span = self._swing_span(stride_scale, stride_from_scale)
         shift = self.foothold_shift(time_s, qpos, qvel, targets, span)
         targets[..., 0] += shift
         assert self._shift is not None
         targets[..., 2] += self.terrain_offsets(time_s, qpos, targets, self._shift - shift, span)
         return targets
 
-    def _swing_span(self, n: int, stride_scale, stride_from_scale) -> np.ndarray | float:
+    def _swing_span(self, stride_scale, stride_from_scale) -> np.ndarray | float:
         """How far a swing carries a foot along its path [m], (n, 1) or a float: the stride of the
         trot, or, with a stride held per half-cycle (stride_from_scale), the mean of the stride it
         leaves and the one it lands on. A stride that changes every step has no landing known at
