@@ -50,6 +50,24 @@ def test_min_lift_is_the_lowest_swing_and_a_bad_value_is_one_line():
         WalkTask(gait_actions=True, min_lift=1.5)
 
 
+def test_gait_action_scale_stretches_the_output_and_a_bad_value_is_one_line():
+    graph = load_robot("littledog")
+    model = graph.compile()
+    unit = WalkTask(gait_actions=True).prior(graph, model)
+    third = WalkTask(gait_actions=True, gait_action_scale=1 / 3).prior(graph, model)
+    out = np.array([[-3.0, -3.0], [-1.5, 0.6], [1.5, 1.5], [3.0, 3.0]])
+    lift, stride = third.gait(out)
+    lift_unit, stride_unit = unit.gait(out / 3)
+    np.testing.assert_allclose(lift, lift_unit)
+    np.testing.assert_allclose(stride, [0.0, 1.2, 1.5, 2.0])
+    assert lift[0] == pytest.approx(0.0) and lift[3] == pytest.approx(unit.max_lift_factor)
+    # at scale 1 an output of 1.5 is clipped to the top; at 1/3 it is half way there
+    assert unit.gait(out[2:3])[0][0] == pytest.approx(unit.max_lift_factor)
+    assert 1.0 < lift[2] < unit.max_lift_factor
+    with pytest.raises(UserError, match="task.gait_action_scale=0 must be > 0"):
+        WalkTask(gait_actions=True, gait_action_scale=0.0)
+
+
 def test_the_swing_foot_rises_by_the_lift_factor(prior):
     qpos = np.repeat(load_robot("littledog").compile().key("nominal").qpos[None], 3, axis=0)
     t = np.full(3, 10.0 + 0.75 * prior.trot.period_s)  # the ramp done; mid-swing for half the legs

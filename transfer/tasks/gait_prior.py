@@ -27,7 +27,12 @@ diagonal pair lifts off, and held through that swing (`GaitHold`): an exploring 
 per-step noise then makes one coherent swing height and stride per step of the gait rather
 than a foot target that jitters within each swing, and the stride moves from the one before
 without a jump (`TrotController.foot_targets`). Measured on LittleDog's preset, the held
-lift still falls to a shuffle on the terrain trot (docs/results.md).
+lift still falls to a shuffle on the terrain trot (docs/results.md). `action_scale`
+(`task.gait_action_scale`) sets how far one unit of the policy's output moves them: at 1 the
+policy's exploration noise (its std of 0.3-0.5 per action) throws the swing height by up to
+±2 cm each step, five times what the same noise moves a foot through the joint offsets
+(0.1 rad per unit); at 1/`action_clip` the whole clipped output spans the gait range, as it
+spans ±0.3 rad for the joints.
 """
 
 from __future__ import annotations
@@ -87,19 +92,21 @@ class TrotPrior:
     nominal_speed_m_s: float  # the speed the unscaled stride gives (measured: 0.65 of no-slip)
     min_lift: float = 0.0  # the lift factor at gait action -1 (1: never below the prior's swing)
     hold: GaitHold | None = None  # the gait actions held per half-cycle (`GaitHold`), or read every step
+    action_scale: float = 1.0  # gait units per unit of the policy's output, before the clip to [-1, 1]
 
     @staticmethod
     def build(graph, model, gait: TrotGait | None = None, min_lift: float = 0.0, terrain: bool = False,
-              hold: bool = False) -> TrotPrior:
+              hold: bool = False, action_scale: float = 1.0) -> TrotPrior:
         """The trot of graph's legs (sizes scaled to them); LegError if it has none the trot can drive.
         terrain: the trot on the map (`TerrainTrotController`), which needs `attach(sim)`; hold: the
-        gait actions are held per half-cycle (`GaitHold`)."""
+        gait actions are held per half-cycle (`GaitHold`); action_scale: the policy's gait outputs
+        are multiplied by it before the clip to [-1, 1]."""
         kind = TerrainTrotController if terrain else TrotController
         trot = kind(graph, model, dataclasses.replace(gait or TrotGait(), heading_gain=0.0, ramp_s=0.0))
         g = trot.gait
         assert g.step_length_m is not None and g.period_s is not None
         return TrotPrior(trot, 0.65 * g.step_length_m / (g.duty * g.period_s), min_lift,
-                         GaitHold(g.period_s) if hold else None)
+                         GaitHold(g.period_s) if hold else None, action_scale)
 
     def ctrl(self, time_s: np.ndarray, qpos: np.ndarray, command: np.ndarray,
              gait: np.ndarray | None = None, qvel: np.ndarray | None = None) -> np.ndarray:
@@ -145,13 +152,14 @@ class TrotPrior:
             self.hold.index[ids] = -1
 
     def gait(self, actions: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """(lift factor, stride factor), (n,) each, of gait actions (n, 2) clipped to [-1, 1].
+        """(lift factor, stride factor), (n,) each, of gait actions (n, 2) times `action_scale`,
+        clipped to [-1, 1].
 
         0 keeps the prior's gait; +1 lifts the swing foot to `MAX_LIFT` of the room between
         the stance foot and the hip (LittleDog: 2.5 -> 8.0 cm) and doubles the stride, -1
         lifts `min_lift` of the prior's swing (0: a shuffle) with no stride.
         """
-        a = np.clip(actions, -1.0, 1.0)
+        a = np.clip(self.action_scale * np.asarray(actions), -1.0, 1.0)
         top = self.max_lift_factor
         lift = np.where(a[:, 0] >= 0, 1.0 + a[:, 0] * (top - 1.0), 1.0 + a[:, 0] * (1.0 - self.min_lift))
         return lift, 1.0 + a[:, 1]

@@ -104,6 +104,7 @@ class WalkTask:
     gait_actions: bool = False  # two more actions set the trot prior's swing height and stride (gait_prior)
     min_lift: float = 0.0  # the lowest swing the gait actions ask for, as a fraction of the prior's (1: never below it)
     gait_hold: bool = False  # the gait actions are read at each half-cycle's lift-off and held through it (GaitHold)
+    gait_action_scale: float = 1.0  # gait units per unit of the policy's output (1/action_clip: the whole output spans them)
     prior_level_gain: float = 1.0  # the prior's roll/pitch levelling of its foot heights (TrotGait.level_gain); 0: off
     prior_stance_scale: float = 1.0  # the prior's stance height over robot.yaml's (TrotGait.stance_scale); the height reward follows it
     rewards: WalkRewards = field(default_factory=WalkRewards)
@@ -129,6 +130,11 @@ class WalkTask:
             from robots.errors import UserError
 
             raise UserError(f"task.min_lift={self.min_lift:g} must be in [0, 1] (a fraction of the prior's swing height)")
+        if self.gait_action_scale <= 0:
+            from robots.errors import UserError
+
+            raise UserError(f"task.gait_action_scale={self.gait_action_scale:g} must be > 0 "
+                            f"(1: an output of ±1 spans the gait range; 1/action_clip: the whole output does)")
         if self.prior_level_gain < 0:
             from robots.errors import UserError
 
@@ -173,7 +179,7 @@ class WalkTask:
         try:
             gait = TrotGait(level_gain=self.prior_level_gain, stance_scale=self.prior_stance_scale)
             return TrotPrior.build(graph, model, gait, min_lift=self.min_lift, terrain=self.gait_prior == "terrain_trot",
-                                   hold=self.gait_hold)
+                                   hold=self.gait_hold, action_scale=self.gait_action_scale)
         except LegError as err:
             raise UserError(f"task.gait_prior=trot: {err}; or train with task.gait_prior=none") from None
         except UserError as err:
