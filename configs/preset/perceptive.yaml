@@ -16,7 +16,8 @@ task:
   # so the commands are 10-15 cm/s (the held-out command is 10 cm/s). With promotion on
   # crossing, three seeds at 925 iterations crossed 201 of 720 littledog_b episodes (32 / 31
   # / 20 % by seed) against 143 (17 / 20 / 23 %) with the anchors' promotion at half the
-  # board and 5-15 cm/s, Fisher p 4e-4 (docs/results.md)
+  # board and 5-15 cm/s, Fisher p 4e-4; the full 60 minutes in one run (seed 0, 1350 iterations) 36 %
+  # (docs/results.md)
   episode_s: 15.0
   command_vx_m_s: [0.10, 0.15]
   height_scan: true
