@@ -32,7 +32,8 @@ lift still falls to a shuffle on the terrain trot (docs/results.md). `action_sca
 policy's exploration noise (its std of 0.3-0.5 per action) throws the swing height by up to
 ±2 cm each step, five times what the same noise moves a foot through the joint offsets
 (0.1 rad per unit); at 1/`action_clip` the whole clipped output spans the gait range, as it
-spans ±0.3 rad for the joints.
+spans ±0.3 rad for the joints. Measured on the preset, the swing still falls to a shuffle at
+1/3 (docs/results.md): the low swing is not an escape from the noise.
 """
 
 from __future__ import annotations
