@@ -57,7 +57,7 @@ def test_gait_action_scale_stretches_the_output_and_a_bad_value_is_one_line():
     third = WalkTask(gait_actions=True, gait_action_scale=1 / 3).prior(graph, model)
     out = np.array([[-3.0, -3.0], [-1.5, 0.6], [1.5, 1.5], [3.0, 3.0]])
     lift, stride = third.gait(out)
-    lift_unit, stride_unit = unit.gait(out / 3)
+    lift_unit, _ = unit.gait(out / 3)
     np.testing.assert_allclose(lift, lift_unit)
     np.testing.assert_allclose(stride, [0.0, 1.2, 1.5, 2.0])
     assert lift[0] == pytest.approx(0.0) and lift[3] == pytest.approx(unit.max_lift_factor)
