@@ -3,6 +3,7 @@
     python benchmarks/trace_board.py --member steps_8.0                      # controller=terrain_trot, littledog_b
     python benchmarks/trace_board.py --member gap_6.4 --run outputs/perceptive/tt_s0 --every 0.5
     python benchmarks/trace_board.py --member logs_6.4 --target littledog_b --nominal --from-s 15
+    python benchmarks/trace_board.py --member barrier_8.0 --controller terrain_crawl controller.gait.period_s=0.8
 
 One environment, the member's board and Params (`--nominal`: the board on the nominal robot),
 the target's start perturbation, the eval's episode runner. Prints, every `--every` seconds
@@ -48,6 +49,7 @@ def main() -> None:
     ap.add_argument("--from-s", type=float, default=0.0, help="trace from this time [s]")
     ap.add_argument("--nominal", action="store_true", help="the board on the nominal robot (drop the target's Params)")
     ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("overrides", nargs="*", help="config overrides of the controller (controller.gait.period_s=1.0)")
     a = ap.parse_args()
 
     raw = OmegaConf.to_container(OmegaConf.load(CONFIGS / "target" / f"{a.target}.yaml"))
@@ -68,7 +70,7 @@ def main() -> None:
         controller = policy(variant, sim.model, run=a.run, command_speed_cm_s=target.command_speed_cm_s)
     else:
         with initialize_config_dir(config_dir=str(CONFIGS), version_base=None):
-            node = compose("eval", overrides=[f"controller={a.controller}"]).controller
+            node = compose("eval", overrides=[f"controller={a.controller}", *a.overrides]).controller
         controller = Method.from_controller_config(node).make_controller(variant, sim.model)
     model = sim.model
     feet = [model.geom(name).id for name in Legs.from_model(variant, model).names]

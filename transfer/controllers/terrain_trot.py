@@ -28,10 +28,11 @@ body shift, no footstep sequence planning, no recovery.
 
 from __future__ import annotations
 
+import mujoco
 import numpy as np
 
 from robots.errors import UserError
-from robots.graph import BodyGraph
+from robots.graph import NOMINAL_KEY, BodyGraph
 from robots.legs import leg_fk
 from transfer.controllers.trot import REFERENCE_LEG_M, TrotController, TrotGait
 from transfer.height_scan import map_ground
@@ -45,6 +46,27 @@ FOOTHOLD_MARGIN_M = 0.01
 """Level ground a foothold needs beyond the foot's radius, each side [m]."""
 FOOTHOLD_LEVEL_M = 0.006
 """The most the ground may vary under a foothold [m]."""
+SHIN_SAMPLES = 4
+"""Points of the ground checked under a shin (`TerrainTrotController.shin_check`)."""
+SHIN_MARGIN_M = 0.01
+"""Clearance a foothold leaves between the ground and the shin's axis, beyond the shin's radius [m]."""
+
+
+def _shin_lines(graph: BodyGraph, model, feet: tuple[str, ...]) -> np.ndarray:
+    """(legs, 3): each knee's fore-aft and height offsets from its foot's centre in the nominal pose [m],
+    and the shin's radius: where the shin runs over the ground beside a planted foot."""
+    data = mujoco.MjData(model)
+    mujoco.mj_resetDataKeyframe(model, data, model.key(NOMINAL_KEY).id)
+    mujoco.mj_kinematics(model, data)
+    out = []
+    for foot in feet:
+        g = model.geom(foot).id
+        body = int(model.geom_bodyid[g])
+        radius = max((float(model.geom_size[k][0]) for k in range(model.ngeom)
+                      if model.geom_bodyid[k] == body and k != g), default=0.0)
+        knee = data.xpos[body] - data.geom_xpos[g]
+        out.append((knee[0], knee[2], radius))
+    return np.array(out)
 
 
 class TerrainTrotController(TrotController):
@@ -55,11 +77,16 @@ class TerrainTrotController(TrotController):
             the foot left [m]; None: 1.5 cm · leg / 15 cm.
         max_step_m: the most a foot target is raised or lowered from the trot's [m]
             (the leg's reach); None: 0.8 of the stance height below the hip.
+        shin_check: a foothold also needs the ground under the shin, from the foot to the
+            knee of the nominal pose, to stay below the shin (`SHIN_MARGIN_M`): a foot that lands
+            just past a barrier would rest its shin on it.
     """
 
     def __init__(self, graph: BodyGraph, model, gait: TrotGait | None = None, speed_m_s: float | None = None,
-                 clearance_m: float | None = None, max_step_m: float | None = None):
+                 clearance_m: float | None = None, max_step_m: float | None = None, shin_check: bool = False):
         super().__init__(graph, model, gait or TrotGait(), speed_m_s)
+        self.shin_check = bool(shin_check)
+        self._shin = _shin_lines(graph, model, self.legs.names)
         ratio = self.legs.leg_length_m / REFERENCE_LEG_M
         self.clearance_m = 0.015 * ratio if clearance_m is None else float(clearance_m)
         stance = float(-np.mean(self._foot0[:, 2]))
@@ -149,6 +176,8 @@ class TerrainTrotController(TrotController):
             h = self._ground(tx[..., None, None] + c[..., None, None] * along,
                              ty[..., None, None] + s[..., None, None] * along, rows)
             level = (h.max(axis=-1) - h.min(axis=-1)) < FOOTHOLD_LEVEL_M  # (rows, legs, C)
+            if self.shin_check:
+                level &= self._shin_clear(tx, ty, c, s, land[..., None] + shifts[None, None, :], h.max(axis=-1), rows)
             pick = shifts[np.where(level.any(axis=-1), level.argmax(axis=-1), 0)]
             new = lift_off[rows]
             self._shift_from[rows] = np.where(new, self._shift[rows], self._shift_from[rows])
@@ -156,6 +185,19 @@ class TerrainTrotController(TrotController):
         self._was_swing = swing
         blend = 0.5 * (1.0 - np.cos(np.pi * np.where(swing, progress, 1.0)))
         return self._shift_from + (self._shift - self._shift_from) * blend
+
+    def _shin_clear(self, tx, ty, c, s, along: np.ndarray, h: np.ndarray, rows: np.ndarray) -> np.ndarray:
+        """(rows, legs, C) whether the ground under each candidate foothold's shin (along (rows, legs, C)
+        the heading from the targets tx, ty; the foothold's ground h) stays below it."""
+        dx, dz, radius = self._shin[:, 0], self._shin[:, 1], self._shin[:, 2]
+        frac = np.linspace(1.0, SHIN_SAMPLES, SHIN_SAMPLES) / SHIN_SAMPLES  # from the foot to the knee
+        reach = self._radius[:, None] + (np.abs(dx)[:, None] - self._radius[:, None]) * frac  # (legs, K)
+        under = along[..., None] + np.sign(dx)[None, :, None, None] * reach[None, :, None, :]  # (rows, legs, C, K)
+        ground = self._ground(tx[..., None, None] + c[..., None, None] * under,
+                              ty[..., None, None] + s[..., None, None] * under, rows)
+        foot_z = h + self._radius[None, :, None]  # the foot's centre over the foothold
+        shin_z = foot_z[..., None] + (dz / np.abs(dx))[None, :, None, None] * (reach[None, :, None, :] - 0.0)
+        return np.all(ground < shin_z - radius[None, :, None, None] - SHIN_MARGIN_M, axis=-1)
 
     def _swing(self, time_s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(nenv, legs) whether each foot swings, and how far into its swing (0 to 1; 0 in stance)."""
