@@ -1,14 +1,18 @@
-"""Search the trot on the map for a gait that crosses each board: the measured feasibility check.
+"""Search a scripted motion on the map for a gait that crosses each board: the measured feasibility check.
 
     python benchmarks/feasibility.py                                      # every littledog_b board
     python benchmarks/feasibility.py --members barrier_6.4 logs_6.4 --out outputs/feasibility/b.json
+    python benchmarks/feasibility.py --controller terrain_crawl --lifts-cm 4 6 --strides 0.8 1.0 1.2 \
+        --stance-scales 1.09 1.15 --periods-s 0.8 1.0                    # the crawl: 8-12 cm strides
 
 The motion family is `controller=terrain_trot` (the trot on the map, no levelling) with the
 two gait actions of a perceptive policy held constant over an episode: the swing height
 (`--lifts-cm`, capped at `TrotPrior.max_lift_factor` times the prior's lift, the policy's own
 ceiling) and the stride factor (`--strides`, the policy's range is 0-2), on a grid, for every
 stance height (`--stance-scales`, times robot.yaml's: `TrotGait.stance_scale`) and gait
-period (`--periods-s`). Each member runs on its own board and Params (the target's robot,
+period (`--periods-s`). `--controller terrain_crawl` searches the statically stable crawl on
+the map instead (`transfer.controllers.terrain_crawl`, one foot in the air at a time), its
+strides factors of its config's 10 cm. Each member runs on its own board and Params (the target's robot,
 as `s2r eval` runs it). Stage 1 runs every candidate once, from one seeded start
 perturbation each; stage 2 runs the `--confirm` best of them (crossed, then distance) for
 `--episodes` perturbed starts each, scored as `s2r eval` scores an episode. A candidate that
@@ -53,16 +57,17 @@ class HeldGait:
         return self.trot(time_s, qpos, qvel, stride_scale=self.stride, lift_scale=self.lift)
 
 
-def trot_for(variant, model, stance_scale: float, period_s: float):
-    """The terrain trot of configs/controller/terrain_trot.yaml at a stance height and period."""
-    overrides = ["controller=terrain_trot", f"controller.gait.period_s={period_s}",
+def trot_for(variant, model, stance_scale: float, period_s: float, controller: str = "terrain_trot"):
+    """The controller of configs/controller/<controller>.yaml at a stance height and period."""
+    overrides = [f"controller={controller}", f"controller.gait.period_s={period_s}",
                  f"controller.gait.stance_scale={stance_scale}"]
     with initialize_config_dir(config_dir=str(CONFIGS), version_base=None):
         node = compose("eval", overrides=overrides).controller
     return Method.from_controller_config(node).make_controller(variant, model)
 
 
-def run_candidates(target: Target, member, variant, cands: list[dict], seed: int, nthread: int | None) -> list[dict]:
+def run_candidates(target: Target, member, variant, cands: list[dict], seed: int, nthread: int | None,
+                   controller: str = "terrain_trot") -> list[dict]:
     """One episode per candidate (dicts of stance_scale, period_s, lift_cm, stride), grouped by stance and period."""
     out: list[dict] = [{} for _ in cands]
     goal = member.success_distance(target.success_distance_m)
@@ -74,7 +79,7 @@ def run_candidates(target: Target, member, variant, cands: list[dict], seed: int
         n = len(ids)
         sim = Sim(variant, n, terrain=[member.terrain] * n, models=[model] * n, seed=seed, nthread=nthread,
                   reset_hooks=[perturb_initial_state(target.perturbation)])
-        trot = trot_for(variant, sim.model, stance, period)
+        trot = trot_for(variant, sim.model, stance, period, controller)
         g = trot.gait
         top_cm = 100.0 * TrotPrior(trot, 0.0).max_lift_factor * g.step_height_m  # the policy's ceiling
         lift_cm = np.array([min(cands[i]["lift_cm"], top_cm) for i in ids])
@@ -89,15 +94,15 @@ def run_candidates(target: Target, member, variant, cands: list[dict], seed: int
 
 
 def search_member(target: Target, member, variant, grid: list[dict], confirm: int, episodes: int,
-                  seed: int, nthread: int | None = None) -> dict:
+                  seed: int, nthread: int | None = None, controller: str = "terrain_trot") -> dict:
     """Stage 1 over the grid, stage 2 on its best; the member's summary."""
     t0 = time.time()
-    first = run_candidates(target, member, variant, grid, seed, nthread)
+    first = run_candidates(target, member, variant, grid, seed, nthread, controller)
     ranked = sorted(first, key=lambda r: (r["crossed"], np.nan_to_num(r["distance_m"], nan=-1.0)), reverse=True)
     best = []
     for k, cand in enumerate(ranked[:confirm]):
         keys = {key: cand[key] for key in ("stance_scale", "period_s", "lift_cm", "stride")}
-        rows = run_candidates(target, member, variant, [keys] * episodes, seed + 1 + k, nthread)
+        rows = run_candidates(target, member, variant, [keys] * episodes, seed + 1 + k, nthread, controller)
         wins = sum(r["crossed"] for r in rows)
         lo, hi = wilson_interval(wins, episodes)
         best.append({**keys, "success": wins / episodes, "ci": [lo, hi], "crossed": wins, "episodes": episodes,
@@ -115,6 +120,8 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--target", default="littledog_b", help="configs/target/<name>.yaml")
     ap.add_argument("--members", nargs="*", default=None, help="members to search (default: all)")
+    ap.add_argument("--controller", default="terrain_trot", choices=["terrain_trot", "terrain_crawl"],
+                    help="the motion family: the trot on the map, or the crawl on the map")
     ap.add_argument("--lifts-cm", nargs="+", type=float, default=[2.5, 4.0, 5.5, 7.0, 8.5])
     ap.add_argument("--strides", nargs="+", type=float, default=[0.5, 1.0, 1.5, 2.0])
     ap.add_argument("--stance-scales", nargs="+", type=float, default=[1.0, 1.09])
@@ -142,7 +149,7 @@ def main() -> None:
         member = members[name]
         try:
             r = search_member(target, member, member.robot_variant(graph), grid, a.confirm, a.episodes, a.seed,
-                              a.nthread)
+                              a.nthread, a.controller)
         except UserError as err:
             raise SystemExit(f"feasibility: {err}") from None
         results.append(r)

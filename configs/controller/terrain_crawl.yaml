@@ -7,7 +7,8 @@ defaults:
 _target_: transfer.controllers.terrain_crawl.TerrainCrawlController
 gait:
   period_s: 1.0          # a full cycle: four quarters, one swing each [s]
-  step_length_m: 0.06    # stride of each foot [m]; no-slip speed 0.06 / (0.85 x 1.0) = 7.1 cm/s
+  step_length_m: 0.10    # stride of each foot [m]; no-slip speed 0.10 / (0.85 x 1.0) = 11.8 cm/s (the B robot walks 8.5 on flat ground)
+  stance_scale: 1.15     # the tallest stance within the legs' reach (1.16): trunk and shins clear of barriers
   step_height_m: 0.04    # swing lift on top of the map's clearance [m]
   speed_gain: 0.0        # open loop: the body's sway is the crawl's, not an error
   placement_gain: 0.0

@@ -1,25 +1,26 @@
 """A statically stable crawl on the map: one foot in the air at a time, the body over the other three.
 
-    crawl = TerrainCrawlController(graph, model, TrotGait(period_s=1.0, step_length_m=0.06))
+    crawl = TerrainCrawlController(graph, model, TrotGait(period_s=1.0, step_length_m=0.06, stance_scale=1.15))
     ep = run_episode(sim, crawl, 30.0)                 # controller=terrain_crawl; attach(sim) gives the map
 
 The gait the LittleDog teams crossed their boards with (a quasi-static walk with the body
 shifted over the support triangle before each step), on the trot on the map of
 `transfer.controllers.terrain_trot` (terrain-following feet, level footholds, swings over
-the ground ahead). Four legs step in the lateral sequence, hind left, fore left, hind
+the ground ahead), whose footholds here also keep the shin clear of the ground behind the
+foot (`shin_check`). Four legs step in the lateral sequence, hind left, fore left, hind
 right, fore right, each in its own quarter of the cycle. A quarter opens with all four
-feet down while the body moves (`shift_fraction` of the quarter), from the centroid of the
-three feet that carried it in the quarter before to the centroid of the three that carry
-it in this one, then the quarter's leg swings while the body stays over that triangle.
-The stance feet slide backward all the time (the trot's straight stance lines), so the
-body moves forward at the stride over the stance time, `step_length_m` / (duty · period),
-duty = 1 − (1 − shift_fraction) / 4.
+feet down while the body moves (`shift_fraction` of the quarter) to its point in the
+triangle of the three feet that carry it next, then the quarter's leg swings while the
+body stays there. The stance feet slide backward all the time (the trot's straight stance
+lines), so the body moves forward at the stride over the stance time, `step_length_m` /
+(duty · period), duty = 1 − (1 − shift_fraction) / 4.
 
-The shift is the centroid of the three stance feet's targets at that instant, in the
-base's horizontal axes, times `shift_gain`: the centre of mass of a robot whose legs weigh
-little (LittleDog: 0.36 of its 2.9 kg over four legs) sits at the base's origin, and a
-triangle's centroid lies one inradius inside it (LittleDog: 3–4 cm). The shift ramps up
-with the stride (`TrotGait.ramp_s`).
+The body's point is the one nearest where it stands over its feet (no shift) that lies
+`margin_m` inside the triangle of the three stance feet's targets, in the base's
+horizontal axes, times `shift_gain` (`inside_triangle`): the centre of mass of a robot
+whose legs weigh little (LittleDog: 0.36 of its 2.9 kg over four legs) sits at the base's
+origin, and the nearest point moves the body least (a centroid would rock it 7 cm fore and
+aft every quarter). The shift ramps up with the stride (`TrotGait.ramp_s`).
 
 Limits: four legs only; no dynamic balance (the body is slow or it tips), no planning of
 footstep sequences beyond the trot's footholds, no body pitch for steps taller than the
@@ -93,7 +94,7 @@ class TerrainCrawlController(TerrainTrotController):
             raise ValueError(f"shift_fraction={shift_fraction:g}: use one in [0, 1) (the share of each quarter "
                              f"with four feet down)")
         if shift_gain < 0:
-            raise ValueError(f"shift_gain={shift_gain:g} must be >= 0 (1: onto the support triangle's centroid)")
+            raise ValueError(f"shift_gain={shift_gain:g} must be >= 0 (1: onto its point in the support triangle)")
         gait = dataclasses.replace(gait or TrotGait(), duty=crawl_duty(shift_fraction))
         super().__init__(graph, model, gait, speed_m_s, clearance_m, max_step_m, shin_check=True)
         if self.legs.n != 4:
