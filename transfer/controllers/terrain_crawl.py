@@ -51,16 +51,16 @@ def inside_triangle(tri: np.ndarray, margin: float) -> np.ndarray:
     c = np.roll(tri, -2, axis=1)  # the vertex facing each edge: the normal points to it
     normal = normal * np.sign(np.sum((c - a) * normal, axis=-1, keepdims=True))
     offset = np.sum(normal * a, axis=-1) + margin  # inside: normal . p >= offset, (n, 3)
-    cands = [np.zeros_like(tri[:, 0])]
-    cands += [normal[:, e] * offset[:, e, None] for e in range(3)]  # the origin projected onto each line
+    points = [np.zeros_like(tri[:, 0])]
+    points += [normal[:, e] * offset[:, e, None] for e in range(3)]  # the origin projected onto each line
     for e in range(3):  # where two inset lines meet
         f = (e + 1) % 3
         det = normal[:, e, 0] * normal[:, f, 1] - normal[:, e, 1] * normal[:, f, 0]
         det = np.where(np.abs(det) < 1e-12, 1e-12, det)
         x = (offset[:, e] * normal[:, f, 1] - offset[:, f] * normal[:, e, 1]) / det
         y = (normal[:, e, 0] * offset[:, f] - normal[:, f, 0] * offset[:, e]) / det
-        cands.append(np.stack([x, y], axis=-1))
-    cands = np.stack(cands, axis=1)  # (n, 7, 2)
+        points.append(np.stack([x, y], axis=-1))
+    cands = np.stack(points, axis=1)  # (n, 7, 2)
     ok = np.all(np.einsum("nkd,ned->nke", cands, normal) >= offset[:, None, :] - 1e-9, axis=-1)
     dist = np.where(ok, np.sum(cands**2, axis=-1), np.inf)
     best = cands[np.arange(len(tri)), np.argmin(dist, axis=1)]
