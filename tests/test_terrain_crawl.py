@@ -147,3 +147,35 @@ def test_the_shin_check_moves_a_foothold_off_the_far_side_of_a_wall(robot):
     assert picks[True] > 0.0  # the shin would rest on the wall: the foot lands further on
     knee_dx = abs(trot._shin[k, 0])
     assert spots[True] - knee_dx > wall.start + 0.03 - 1e-9  # the wall now lies behind the knee
+
+
+def test_the_crawl_scales_with_the_leg():
+    from transfer.controllers.terrain_crawl import CRAWL_GAIT, crawl_gait
+
+    g = crawl_gait(0.30)  # legs twice LittleDog's
+    assert g.step_length_m == pytest.approx(2 * CRAWL_GAIT.step_length_m)
+    assert g.step_height_m == pytest.approx(2 * CRAWL_GAIT.step_height_m)
+    assert g.period_s == pytest.approx(np.sqrt(2) * CRAWL_GAIT.period_s)
+    assert crawl_gait(0.15) == CRAWL_GAIT
+
+
+def test_the_env_walks_the_crawl_as_its_prior():
+    import torch
+
+    from robots.errors import UserError
+    from transfer.env import LocomotionEnv
+    from transfer.tasks.walk import WalkTask
+
+    graph = load_robot("littledog")
+    task = WalkTask(gait_prior="terrain_crawl", height_scan=True, gait_actions=True, prior_level_gain=0.0,
+                    command_vx_m_s=(0.1, 0.1))
+    env = LocomotionEnv(graph, task, 2, seed=0, nthread=1)
+    assert env.prior is not None and isinstance(env.prior.trot, TerrainCrawlController) and env.prior.reads_map
+    x0 = env.sim.qpos[:, 0].copy()
+    fell = np.zeros(2, bool)
+    for _ in range(300):  # 3 s
+        _, _, done, _ = env.step(torch.zeros(2, env.num_actions))
+        fell |= done.numpy().astype(bool)
+    assert not fell.any() and np.all(env.sim.qpos[:, 0] - x0 > 0.15)
+    with pytest.raises(UserError, match="one leg per quarter"):
+        WalkTask(gait_prior="terrain_crawl", gait_actions=True, gait_hold=True)

@@ -38,6 +38,22 @@ from robots.legs import LegError
 from transfer.controllers.terrain_trot import TerrainTrotController
 from transfer.controllers.trot import REFERENCE_LEG_M, TrotGait
 
+CRAWL_GAIT = TrotGait(period_s=1.0, step_length_m=0.10, step_height_m=0.04, stance_scale=1.15,
+                      speed_gain=0.0, placement_gain=0.0)
+"""LittleDog's crawl (configs/controller/terrain_crawl.yaml; the prior of `task.gait_prior=terrain_crawl`):
+a 1 s cycle, 10 cm strides (no-slip 11.8 cm/s; the B robot walks 8.5 cm/s on flat ground), 4 cm
+swings over the map's clearance, the tallest stance within the legs' reach (1.16), open loop;
+`crawl_gait` scales it to other legs."""
+
+
+def crawl_gait(leg_length_m: float) -> TrotGait:
+    """`CRAWL_GAIT` for legs of leg_length_m: lengths × leg / 15 cm, the period × its square root."""
+    ratio = leg_length_m / REFERENCE_LEG_M
+    g = CRAWL_GAIT
+    assert g.period_s is not None and g.step_length_m is not None and g.step_height_m is not None
+    return dataclasses.replace(g, period_s=g.period_s * float(np.sqrt(ratio)), step_length_m=g.step_length_m * ratio,
+                               step_height_m=g.step_height_m * ratio)
+
 SEQUENCE = ("hind left", "fore left", "hind right", "fore right")
 """The lateral-sequence walk: the order the legs swing in, one per quarter of the cycle."""
 

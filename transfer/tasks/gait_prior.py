@@ -10,6 +10,7 @@ stride scaled by the commanded speed and its heading feedback off, since the com
 sets the yaw rate) proposes set-points, and the policy adds joint offsets. The policy
 sees the gait phase. The generator makes learning fast on two cores; the policy does
 the balancing, speed tracking and terrain adaptation. `prior: none` trains from scratch;
+`prior: terrain_crawl` is the crawl on the map (`transfer.controllers.terrain_crawl`);
 `prior: terrain_trot` is the trot on the map (`transfer.controllers.terrain_trot`: feet
 that follow the terrain, land on level ground and swing over what lies ahead), for a
 perceptive policy: it reads the map the policy's scan reads, displaced by the same map
@@ -97,12 +98,18 @@ class TrotPrior:
 
     @staticmethod
     def build(graph, model, gait: TrotGait | None = None, min_lift: float = 0.0, terrain: bool = False,
-              hold: bool = False, action_scale: float = 1.0) -> TrotPrior:
+              hold: bool = False, action_scale: float = 1.0, crawl: bool = False) -> TrotPrior:
         """The trot of graph's legs (sizes scaled to them); LegError if it has none the trot can drive.
-        terrain: the trot on the map (`TerrainTrotController`), which needs `attach(sim)`; hold: the
-        gait actions are held per half-cycle (`GaitHold`); action_scale: the policy's gait outputs
-        are multiplied by it before the clip to [-1, 1]."""
-        kind = TerrainTrotController if terrain else TrotController
+        terrain: the trot on the map (`TerrainTrotController`), which needs `attach(sim)`; crawl: the
+        crawl on the map instead (`TerrainCrawlController`, four legs); hold: the gait actions are held
+        per half-cycle (`GaitHold`); action_scale: the policy's gait outputs are multiplied by it
+        before the clip to [-1, 1]."""
+        if crawl:
+            from transfer.controllers.terrain_crawl import TerrainCrawlController
+
+            kind: type[TrotController] = TerrainCrawlController
+        else:
+            kind = TerrainTrotController if terrain else TrotController
         trot = kind(graph, model, dataclasses.replace(gait or TrotGait(), heading_gain=0.0, ramp_s=0.0))
         g = trot.gait
         assert g.step_length_m is not None and g.period_s is not None

@@ -10,8 +10,9 @@ is the one fall rule of every episode (`transfer.episodes.fallen`).
 Action: joint set-point offsets, ctrl = prior + action_scale · clip(a, ±clip), where the
 prior is the trot generator's set-points (`gait_prior: trot`, `transfer.tasks.gait_prior`),
 the trot on the map (`gait_prior: terrain_trot`: terrain-following feet, level footholds,
-swings over the ground ahead, read from the same map as the height scan) or the nominal
-pose (`gait_prior: none`). With `gait_actions`, two more actions set the
+swings over the ground ahead, read from the same map as the height scan), the crawl on the
+map (`gait_prior: terrain_crawl`: one foot in the air at a time, the body over the other
+three, `transfer.controllers.terrain_crawl.crawl_gait`) or the nominal pose (`gait_prior: none`). With `gait_actions`, two more actions set the
 prior's swing height and stride each step (`TrotPrior.gait`), so the policy can step
 over obstacles the prior's lift would stub; with `gait_hold` they are read once per
 half-cycle, at a pair's lift-off, and held through its swing (`GaitHold`).
@@ -60,8 +61,9 @@ import numpy as np
 from robots.graph import NOMINAL_KEY, BodyGraph
 from transfer.spatial import inverse_rotated, quat_to_mat, yaw
 
-GAIT_PRIORS = ("trot", "terrain_trot", "none")
-"""task.gait_prior: the trot generator, the trot on the map (`transfer.controllers.terrain_trot`), or none."""
+GAIT_PRIORS = ("trot", "terrain_trot", "terrain_crawl", "none")
+"""task.gait_prior: the trot generator, the trot on the map (`transfer.controllers.terrain_trot`), the crawl
+on the map (`transfer.controllers.terrain_crawl`), or none."""
 GAIT_ACTIONS = 2
 """Actions after the joint offsets with `gait_actions`: swing height and stride (`TrotPrior.gait`)."""
 
@@ -106,7 +108,7 @@ class WalkTask:
     gait_hold: bool = False  # the gait actions are read at each half-cycle's lift-off and held through it (GaitHold)
     gait_action_scale: float = 1.0  # gait units per unit of the policy's output (1/action_clip: the whole output spans them)
     prior_level_gain: float = 1.0  # the prior's roll/pitch levelling of its foot heights (TrotGait.level_gain); 0: off
-    prior_stance_scale: float = 1.0  # the prior's stance height over robot.yaml's (TrotGait.stance_scale); the height reward follows it
+    prior_stance_scale: float = 1.0  # the prior's stance height over robot.yaml's (the crawl's: over its own 1.15); the height reward follows it
     rewards: WalkRewards = field(default_factory=WalkRewards)
 
     def __post_init__(self) -> None:
@@ -122,6 +124,11 @@ class WalkTask:
             from robots.errors import UserError
 
             raise UserError("task.gait_actions=true modulates the trot prior: it needs task.gait_prior=trot or terrain_trot")
+        if self.gait_hold and self.gait_prior == "terrain_crawl":
+            from robots.errors import UserError
+
+            raise UserError("task.gait_hold=true holds the gait actions per half-cycle of a trot: "
+                            "the crawl (task.gait_prior=terrain_crawl) steps one leg per quarter; drop gait_hold")
         if self.gait_hold and not self.gait_actions:
             from robots.errors import UserError
 
@@ -177,9 +184,18 @@ class WalkTask:
         from transfer.tasks.gait_prior import TrotPrior
 
         try:
-            gait = TrotGait(level_gain=self.prior_level_gain, stance_scale=self.prior_stance_scale)
-            return TrotPrior.build(graph, model, gait, min_lift=self.min_lift, terrain=self.gait_prior == "terrain_trot",
-                                   hold=self.gait_hold, action_scale=self.gait_action_scale)
+            if self.gait_prior == "terrain_crawl":
+                from robots.legs import Legs
+                from transfer.controllers.terrain_crawl import crawl_gait
+
+                crawl = crawl_gait(Legs.from_model(graph, model).leg_length_m)
+                gait = dataclasses.replace(crawl, level_gain=self.prior_level_gain,
+                                           stance_scale=crawl.stance_scale * self.prior_stance_scale)
+            else:
+                gait = TrotGait(level_gain=self.prior_level_gain, stance_scale=self.prior_stance_scale)
+            return TrotPrior.build(graph, model, gait, min_lift=self.min_lift, terrain=self.gait_prior != "trot",
+                                   hold=self.gait_hold, action_scale=self.gait_action_scale,
+                                   crawl=self.gait_prior == "terrain_crawl")
         except LegError as err:
             raise UserError(f"task.gait_prior=trot: {err}; or train with task.gait_prior=none") from None
         except UserError as err:
