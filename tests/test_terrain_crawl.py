@@ -173,9 +173,11 @@ def test_the_env_walks_the_crawl_as_its_prior():
     assert env.prior is not None and isinstance(env.prior.trot, TerrainCrawlController) and env.prior.reads_map
     x0 = env.sim.qpos[:, 0].copy()
     fell = np.zeros(2, bool)
-    for _ in range(300):  # 3 s
+    for _ in range(400):  # 4 s
         _, _, done, _ = env.step(torch.zeros(2, env.num_actions))
         fell |= done.numpy().astype(bool)
-    assert not fell.any() and np.all(env.sim.qpos[:, 0] - x0 > 0.15)
+    speed = (env.sim.qpos[:, 0] - x0) / 4.0
+    assert not fell.any()
+    np.testing.assert_allclose(speed, 0.1, rtol=0.2)  # the stride is set for the commanded speed (CRAWL_WALK_FRACTION)
     with pytest.raises(UserError, match="one leg per quarter"):
         WalkTask(gait_prior="terrain_crawl", gait_actions=True, gait_hold=True)

@@ -54,6 +54,10 @@ def crawl_gait(leg_length_m: float) -> TrotGait:
     return dataclasses.replace(g, period_s=g.period_s * float(np.sqrt(ratio)), step_length_m=g.step_length_m * ratio,
                                step_height_m=g.step_height_m * ratio)
 
+CRAWL_WALK_FRACTION = 0.98
+"""Forward speed of the crawl over its no-slip speed (nominal LittleDog, flat ground, `CRAWL_GAIT`: 11.6 of
+11.8 cm/s; three or four stance feet carry the body, where the trot's two lag: its `WALK_FRACTION`)."""
+
 SEQUENCE = ("hind left", "fore left", "hind right", "fore right")
 """The lateral-sequence walk: the order the legs swing in, one per quarter of the cycle."""
 

@@ -45,7 +45,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from transfer.controllers.terrain_trot import TerrainTrotController
-from transfer.controllers.trot import TrotController, TrotGait
+from transfer.controllers.trot import WALK_FRACTION, TrotController, TrotGait
 
 MAX_LIFT = 0.65
 """The highest swing the gait actions ask for, as a fraction of the stance foot's depth below the hip:
@@ -91,7 +91,7 @@ class GaitHold:
 @dataclass(frozen=True)
 class TrotPrior:
     trot: TrotController
-    nominal_speed_m_s: float  # the speed the unscaled stride gives (measured: 0.65 of no-slip)
+    nominal_speed_m_s: float  # the speed the unscaled stride gives (measured: the trot 0.65 of no-slip, the crawl 0.98)
     min_lift: float = 0.0  # the lift factor at gait action -1 (1: never below the prior's swing)
     hold: GaitHold | None = None  # the gait actions held per half-cycle (`GaitHold`), or read every step
     action_scale: float = 1.0  # gait units per unit of the policy's output, before the clip to [-1, 1]
@@ -104,16 +104,18 @@ class TrotPrior:
         crawl on the map instead (`TerrainCrawlController`, four legs); hold: the gait actions are held
         per half-cycle (`GaitHold`); action_scale: the policy's gait outputs are multiplied by it
         before the clip to [-1, 1]."""
+        fraction = WALK_FRACTION
         if crawl:
-            from transfer.controllers.terrain_crawl import TerrainCrawlController
+            from transfer.controllers.terrain_crawl import CRAWL_WALK_FRACTION, TerrainCrawlController
 
             kind: type[TrotController] = TerrainCrawlController
+            fraction = CRAWL_WALK_FRACTION
         else:
             kind = TerrainTrotController if terrain else TrotController
         trot = kind(graph, model, dataclasses.replace(gait or TrotGait(), heading_gain=0.0, ramp_s=0.0))
         g = trot.gait
         assert g.step_length_m is not None and g.period_s is not None
-        return TrotPrior(trot, 0.65 * g.step_length_m / (g.duty * g.period_s), min_lift,
+        return TrotPrior(trot, fraction * g.step_length_m / (g.duty * g.period_s), min_lift,
                          GaitHold(g.period_s) if hold else None, action_scale)
 
     def ctrl(self, time_s: np.ndarray, qpos: np.ndarray, command: np.ndarray,
