@@ -196,7 +196,8 @@ class TerrainTrotController(TrotController):
         ground = self._ground(tx[..., None, None] + c[..., None, None] * under,
                               ty[..., None, None] + s[..., None, None] * under, rows)
         foot_z = h + self._radius[None, :, None]  # the foot's centre over the foothold
-        shin_z = foot_z[..., None] + (dz / np.abs(dx))[None, :, None, None] * (reach[None, :, None, :] - 0.0)
+        slope = dz / np.maximum(np.abs(dx), 1e-6)  # a knee straight over its foot: a vertical shin
+        shin_z = foot_z[..., None] + slope[None, :, None, None] * reach[None, :, None, :]
         return np.all(ground < shin_z - radius[None, :, None, None] - SHIN_MARGIN_M, axis=-1)
 
     def _swing(self, time_s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
