@@ -131,7 +131,8 @@ class TerrainCrawlController(TerrainTrotController):
         # a leg of quarter k swings from (k + shift_fraction) / 4 of the cycle to (k + 1) / 4:
         # TrotController's phase mod(t / T + offset, 1) reaches the duty there
         self._phase = np.mod(self.gait.duty - (slot + self.shift_fraction) / 4.0, 1.0)
-        self._slot = slot
+        self._centre = (self.legs.hip_pos[:, :2] + self._foot0[:, :2]).mean(axis=0)
+        """Where the body stands over its feet in the base's horizontal axes: no shift."""
         self._support = np.array([[leg for leg in self.order if leg != self.order[q]] for q in range(4)])
         """(4, 3) the stance legs of each quarter."""
 
@@ -162,9 +163,8 @@ class TerrainCrawlController(TerrainTrotController):
         feet = self.legs.hip_pos[None, :, :2] + targets[..., :2]  # base frame, (n, 4, 2)
         k, u = self.quarter(time_s)
         rows = np.arange(len(k))[:, None]
-        centre = (self.legs.hip_pos[:, :2] + self._foot0[:, :2]).mean(axis=0)  # where the body stands over its feet
-        now = inside_triangle(feet[rows, self._support[k]] - centre, self.margin_m)
-        before = inside_triangle(feet[rows, self._support[(k - 1) % 4]] - centre, self.margin_m)
+        now = inside_triangle(feet[rows, self._support[k]] - self._centre, self.margin_m)
+        before = inside_triangle(feet[rows, self._support[(k - 1) % 4]] - self._centre, self.margin_m)
         if self.shift_fraction > 0:
             b = 0.5 * (1.0 - np.cos(np.pi * np.clip(u / self.shift_fraction, 0.0, 1.0)))
         else:
