@@ -66,6 +66,7 @@ from transfer.episodes import fallen
 from transfer.height_scan import HeightScan
 from transfer.privileged import PrivilegedParams
 from transfer.sim import Sim
+from transfer.tasks.velocity_window import VelocityWindow
 from transfer.tasks.walk import WalkLayout, WalkTask, proprio
 
 log = logging.getLogger(__name__)
@@ -112,6 +113,10 @@ class LocomotionEnv(VecEnv):
                     self.layout, nominal_height=self.layout.nominal_height + self.prior.stance_rise_m)
         self.num_actions = task.num_actions(self.sim.model.nu)
         self.dt = self.sim.dt
+        self._velocity_window = None  # the tracking rewards' mean velocity over prior cycles (task.tracking_cycles)
+        if task.tracking_cycles > 0 and self.prior is not None:
+            steps = max(1, int(round(task.tracking_cycles * self.prior.trot.period_s / self.dt)))
+            self._velocity_window = VelocityWindow(self.num_envs, steps)
         self.max_episode_length = int(round(task.episode_s / self.dt))
         self.resample_steps = max(1, int(round(task.resample_s / self.dt)))
         self._ep_len = np.zeros(self.num_envs, dtype=np.int64)
@@ -136,6 +141,7 @@ class LocomotionEnv(VecEnv):
         self._geom_xpos = self.sim.batch.bind("geom_xpos")
         self._force = self.sim.batch.bind("actuator_force")
         self._episode_sums: dict[str, np.ndarray] = {}
+        self.last_terms: dict[str, np.ndarray] = {}  # the last step's reward terms, (n,) each
         self.env_steps = 0  # environment steps and falls simulated by step(), for curricula
         self.episodes_fell = 0
         self.episodes_ended = 0  # never reset by curricula: for the divergence check of training
@@ -199,15 +205,19 @@ class LocomotionEnv(VecEnv):
         p = proprio(self.layout, self.sim.qpos, self.sim.qvel, ground)
         touchdown_air = self._update_feet(ground)
         fell = fallen(p.height, -p.gravity[:, 2], self.sim.diverged, self.graph.meta.fall_height)
+        tracked = None
+        if self._velocity_window is not None:
+            tracked = self._velocity_window.push(np.stack([p.lin_vel[:, 0], p.lin_vel[:, 1], p.ang_vel[:, 2]], axis=1))
         reward, terms = self.task.reward(p, self.layout, self.task.policy_command(self.command, p.yaw), self.action,
                                          self.last_action, self._force, touchdown_air, fell,
-                                         self._clearance, self._foot_speed)
+                                         self._clearance, self._foot_speed, tracked)
         time_out = self._ep_len >= self.max_episode_length
         self._commanded_m += self.command[:, 0] * self.dt
         walked = self._walked() if self.levels is not None else None
         if walked is not None:  # crossing the board ends the episode: nothing is left to walk
             time_out |= walked >= self._cross_m
         done = fell | time_out
+        self.last_terms = terms
         for k, v in terms.items():
             self._episode_sums.setdefault(k, np.zeros(self.num_envs))[:] += v
         extras: dict[str, Any] = {"time_outs": torch.as_tensor(time_out & ~fell), "log": {}}
@@ -309,6 +319,8 @@ class LocomotionEnv(VecEnv):
         self.last_action[ids] = 0.0
         self.air_time[ids] = 0.0
         self.in_contact[ids] = True
+        if self._velocity_window is not None:
+            self._velocity_window.reset(ids)
         if self._foot_xy is not None:  # no speed from the jump of a reset
             self._foot_xy[ids] = self._geom_xpos[ids][:, self.layout.foot_geoms, :2]
         self.command[ids] = self.task.sample_commands(self.rng, len(ids))

@@ -109,6 +109,7 @@ class WalkTask:
     gait_action_scale: float = 1.0  # gait units per unit of the policy's output (1/action_clip: the whole output spans them)
     prior_level_gain: float = 1.0  # the prior's roll/pitch levelling of its foot heights (TrotGait.level_gain); 0: off
     prior_stance_scale: float = 1.0  # the prior's stance height over robot.yaml's (the crawl's: over its own 1.15); the height reward follows it
+    tracking_cycles: float = 0.0  # > 0: the tracking rewards see the base velocity averaged over this many prior cycles (VelocityWindow); 0: the instantaneous
     rewards: WalkRewards = field(default_factory=WalkRewards)
 
     def __post_init__(self) -> None:
@@ -129,6 +130,11 @@ class WalkTask:
 
             raise UserError("task.gait_hold=true holds the gait actions per half-cycle of a trot: "
                             "the crawl (task.gait_prior=terrain_crawl) steps one leg per quarter; drop gait_hold")
+        if self.tracking_cycles < 0 or (self.tracking_cycles > 0 and self.gait_prior == "none"):
+            from robots.errors import UserError
+
+            raise UserError(f"task.tracking_cycles={self.tracking_cycles:g}: the window is in cycles of the gait prior, "
+                            "so it needs a task.gait_prior other than none and a value >= 0 (0: the instantaneous velocity)")
         if self.gait_hold and not self.gait_actions:
             from robots.errors import UserError
 
@@ -222,15 +228,20 @@ class WalkTask:
     def reward(self, p: Proprio, layout: WalkLayout, command: np.ndarray, action: np.ndarray,
                last_action: np.ndarray, torque: np.ndarray, touchdown_air: np.ndarray,
                fell: np.ndarray, clearance: np.ndarray | None = None,
-               foot_speed: np.ndarray | None = None) -> tuple[np.ndarray, dict[str, np.ndarray]]:
+               foot_speed: np.ndarray | None = None,
+               tracked: np.ndarray | None = None) -> tuple[np.ndarray, dict[str, np.ndarray]]:
         """(total, per-term) rewards, (n,) each; touchdown_air (n, feet) [s] is 0 but at touchdown;
         clearance (n, feet) [m] each foot's height over its ground, foot_speed (n, feet) its
-        horizontal speed [m/s] (needed when `rewards.foot_clearance` is not 0)."""
+        horizontal speed [m/s] (needed when `rewards.foot_clearance` is not 0); tracked (n, 3) the
+        forward, lateral and yaw velocity the tracking terms compare with the command (the
+        `tracking_cycles` window's mean), None: the instantaneous ones of p."""
         w = self.rewards
-        lin_err = np.sum((command[:, :1] - p.lin_vel[:, :1]) ** 2, axis=1) + p.lin_vel[:, 1] ** 2
+        if tracked is None:
+            tracked = np.stack([p.lin_vel[:, 0], p.lin_vel[:, 1], p.ang_vel[:, 2]], axis=1)
+        lin_err = (command[:, 0] - tracked[:, 0]) ** 2 + tracked[:, 1] ** 2
         terms = {
             "tracking_lin_vel": w.tracking_lin_vel * np.exp(-lin_err / self.tracking_sigma_m_s**2),
-            "tracking_yaw": w.tracking_yaw * np.exp(-((command[:, 1] - p.ang_vel[:, 2]) ** 2) / self.yaw_sigma_rad_s**2),
+            "tracking_yaw": w.tracking_yaw * np.exp(-((command[:, 1] - tracked[:, 2]) ** 2) / self.yaw_sigma_rad_s**2),
             "lin_vel_z": w.lin_vel_z * p.lin_vel[:, 2] ** 2,
             "ang_vel_xy": w.ang_vel_xy * np.sum(p.ang_vel[:, :2] ** 2, axis=1),
             "orientation": w.orientation * np.sum(p.gravity[:, :2] ** 2, axis=1),
