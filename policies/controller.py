@@ -134,8 +134,7 @@ class PolicyController:
         self._last = a
         joints, gait = self.task.split_actions(a, self.model.nu)
         if gait is not None and self.prior is not None:
-            lift, stride = self.prior.gait(gait)
-            asked = np.stack([lift * self.prior.trot.gait.step_height_m, stride], axis=1)
+            asked = self.prior.asked(gait)
             self._gait_sum = asked if self._gait_sum is None else self._gait_sum + asked
             self._gait_steps += 1
         if self.prior is not None and self.prior.reads_map:  # the map the scan reads, displaced alike

@@ -264,3 +264,19 @@ def test_a_held_stride_moves_the_feet_without_a_jump_and_the_swing_lands_where_i
         span = prior.trot._swing_span(np.array([2.0]), np.array([1.0]))
         np.testing.assert_allclose(span, [[1.5 * L]])
         assert prior.trot._swing_span(np.array([2.0]), None) == L  # a per-step stride: the trot's own
+
+
+def test_training_logs_the_swing_height_and_stride_the_gait_actions_asked_for():
+    graph = load_robot("littledog")
+    env = LocomotionEnv(graph, WalkTask(gait_actions=True, episode_s=0.2), 2, seed=0, nthread=1)
+    action = torch.zeros(2, env.num_actions)
+    action[:, -2:] = torch.tensor([[0.5, -0.5], [-0.5, 0.5]])
+    logs = []
+    for _ in range(int(round(0.2 / env.dt))):
+        _, _, _, extras = env.step(action)
+        logs.append(extras["log"])
+    ended = [log for log in logs if "/gait/swing_height_cm" in log]
+    assert len(ended) == 1  # both episodes time out at the same step
+    expected = env.prior.asked(action[:, -2:].numpy())
+    assert ended[0]["/gait/swing_height_cm"] == pytest.approx(100 * expected[:, 0].mean())
+    assert ended[0]["/gait/stride_factor"] == pytest.approx(expected[:, 1].mean())

@@ -142,6 +142,7 @@ class LocomotionEnv(VecEnv):
         self._force = self.sim.batch.bind("actuator_force")
         self._episode_sums: dict[str, np.ndarray] = {}
         self.last_terms: dict[str, np.ndarray] = {}  # the last step's reward terms, (n,) each
+        self._gait_sums = np.zeros((self.num_envs, 2))  # this episode's sums of the asked swing height [m] and stride
         self.env_steps = 0  # environment steps and falls simulated by step(), for curricula
         self.episodes_fell = 0
         self.episodes_ended = 0  # never reset by curricula: for the divergence check of training
@@ -174,6 +175,7 @@ class LocomotionEnv(VecEnv):
         self.perception = dr.perception()
         for v in self._episode_sums.values():
             v[:] = 0.0
+        self._gait_sums[:] = 0.0
         self._restart()
 
     def _restart(self) -> None:
@@ -199,6 +201,8 @@ class LocomotionEnv(VecEnv):
         self.last_action, self.action = self.action, a
         joints, gait = self.task.split_actions(a, self.sim.model.nu)
         self.sim.step(self._base_ctrl(gait) + self.task.action_scale * joints)
+        if gait is not None and self.prior is not None:  # what the gait actions ask for, logged per episode
+            self._gait_sums += self.prior.asked(gait)
         self._ep_len += 1
         self.env_steps += self.num_envs
         ground = self._base_ground()
@@ -385,6 +389,12 @@ class LocomotionEnv(VecEnv):
         for k, v in self._episode_sums.items():
             out[f"/episode_reward/{k}"] = float(np.mean(v[ids] / seconds))
             v[ids] = 0.0
+        if self.task.gait_actions:  # the mean swing height and stride factor the gait actions asked for
+            steps = np.maximum(self._ep_len[ids], 1)[:, None]
+            mean = self._gait_sums[ids] / steps
+            out["/gait/swing_height_cm"] = float(100 * mean[:, 0].mean())
+            out["/gait/stride_factor"] = float(mean[:, 1].mean())
+            self._gait_sums[ids] = 0.0
         out["/episode/fall_rate"] = float(np.mean(fell[ids]))
         out["/episode/length_s"] = float(np.mean(seconds))
         return out

@@ -174,6 +174,12 @@ class TrotPrior:
         lift = np.where(a[:, 0] >= 0, 1.0 + a[:, 0] * (top - 1.0), 1.0 + a[:, 0] * (1.0 - self.min_lift))
         return lift, 1.0 + a[:, 1]
 
+    def asked(self, actions: np.ndarray) -> np.ndarray:
+        """(n, 2) what gait actions (n, 2) ask for: the swing height [m] and the stride factor (0-2, 1: the prior's)."""
+        lift, stride = self.gait(actions)
+        assert self.trot.gait.step_height_m is not None
+        return np.stack([lift * self.trot.gait.step_height_m, stride], axis=1)
+
     @property
     def max_lift_factor(self) -> float:
         """The largest swing height over the prior's, `MAX_LIFT` of the stance foot's depth below the hip."""
