@@ -45,7 +45,8 @@ and row since the last call.
 
 rsl_rl's runner never calls reset(): finished environments are reset inside step().
 Time-outs are in `extras["time_outs"]`, episode statistics (reward terms, tracking
-error, falls) in `extras["log"]`; with `final_obs=True` (off-policy learners: SAC) the
+error, falls, the swing height and stride the gait actions asked for) in `extras["log"]`,
+the last step's reward terms in `last_terms`; with `final_obs=True` (off-policy learners: SAC) the
 observations after an episode's last action, before its reset, in `extras["final_obs"]`. The hot path is numpy over all environments; the only
 Python loop is over reward terms.
 """
