@@ -143,6 +143,20 @@ def test_the_perceptive_preset_turns_on_the_scan_and_the_perception_dr_and_yield
     assert cfg.task.gait_prior == "terrain_trot" and dr.terrain_levels().promote_fraction is None
 
 
+def test_the_crawl_preset_is_the_perceptive_preset_on_the_crawl_with_smaller_joint_offsets():
+    from hydra import compose, initialize_config_dir
+    from omegaconf import OmegaConf
+
+    from transfer.apps.common import CONFIG_DIR
+
+    with initialize_config_dir(config_dir=str(CONFIG_DIR), version_base=None):
+        crawl = compose("train", overrides=["preset=perceptive_crawl", "seed=3"])
+        spelled = compose("train", overrides=["preset=perceptive", "task.gait_prior=terrain_crawl",
+                                              "task.action_scale=0.03", "seed=3"])
+    assert crawl.task.gait_prior == "terrain_crawl" and crawl.task.action_scale == 0.03
+    assert OmegaConf.to_container(crawl) == OmegaConf.to_container(spelled)
+
+
 def test_a_target_says_how_wrong_each_members_map_is_and_eval_hands_it_to_the_policy():
     from transfer.evaluate import evaluate
     from transfer.targets import Target

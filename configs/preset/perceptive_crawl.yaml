@@ -1,0 +1,13 @@
+# @package _global_
+# s2r train preset=perceptive_crawl: the perceptive preset on the crawl on the map
+# (task.gait_prior: terrain_crawl, one foot in the air at a time, the body over the other three)
+# with joint offsets a third as large as the preset's (0.03 rad per unit, +-0.09 rad after the
+# clip): room to balance and steer, too little to step without the prior. Seed 0 at 925
+# iterations crossed 40 % of littledog_b, the best learned policy there (docs/results.md);
+#   s2r train -m preset=perceptive_crawl seed=0,1,2 max_iterations=925 time_budget_s=5400
+defaults:
+  - /preset/perceptive
+
+task:
+  gait_prior: terrain_crawl
+  action_scale: 0.03   # 0.1 rad per unit lets the policy shuffle on its own offsets and leave the crawl
