@@ -11,21 +11,24 @@ task:
   - 0.3
   resample_s: 5.0
   episode_s: 15.0
-  action_scale: 0.1
+  action_scale: 0.03
   action_clip: 3.0
   tracking_sigma_m_s: 0.08
   yaw_sigma_rad_s: 0.25
   air_time_target_s: 0.1
   clearance_target_m: 0.04
-  gait_prior: terrain_trot
+  gait_prior: terrain_crawl
   heading_gain: 1.0
   command_heading_rad:
   - -0.5
   - 0.5
   gait_actions: true
   min_lift: 0.0
-  prior_level_gain: 0
+  gait_hold: false
+  gait_action_scale: 1.0
+  prior_level_gain: 0.0
   prior_stance_scale: 1.0
+  tracking_cycles: 0.0
   height_scan: true
   rewards:
     _target_: transfer.tasks.walk.WalkRewards
@@ -273,4 +276,4 @@ nthread: null
 torch_threads: 1
 torch_update_threads: 2
 dr_name: perceptive
-run_dir: outputs/train/2026-12-24_09-48-58_5161
+run_dir: outputs/train/2026-12-24_23-00-27_18148
