@@ -236,12 +236,11 @@ class WalkTask:
         forward, lateral and yaw velocity the tracking terms compare with the command (the
         `tracking_cycles` window's mean), None: the instantaneous ones of p."""
         w = self.rewards
-        if tracked is None:
-            tracked = np.stack([p.lin_vel[:, 0], p.lin_vel[:, 1], p.ang_vel[:, 2]], axis=1)
-        lin_err = (command[:, 0] - tracked[:, 0]) ** 2 + tracked[:, 1] ** 2
+        vx, vy, wz = (p.lin_vel[:, 0], p.lin_vel[:, 1], p.ang_vel[:, 2]) if tracked is None else tracked.T
+        lin_err = (command[:, 0] - vx) ** 2 + vy**2
         terms = {
             "tracking_lin_vel": w.tracking_lin_vel * np.exp(-lin_err / self.tracking_sigma_m_s**2),
-            "tracking_yaw": w.tracking_yaw * np.exp(-((command[:, 1] - tracked[:, 2]) ** 2) / self.yaw_sigma_rad_s**2),
+            "tracking_yaw": w.tracking_yaw * np.exp(-((command[:, 1] - wz) ** 2) / self.yaw_sigma_rad_s**2),
             "lin_vel_z": w.lin_vel_z * p.lin_vel[:, 2] ** 2,
             "ang_vel_xy": w.ang_vel_xy * np.sum(p.ang_vel[:, :2] ** 2, axis=1),
             "orientation": w.orientation * np.sum(p.gravity[:, :2] ** 2, axis=1),
