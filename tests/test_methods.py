@@ -47,6 +47,9 @@ def test_a_toy_method_in_a_module_of_its_own_is_a_row_of_the_eval_table(tmp_path
 def test_method_names_come_from_the_config_or_the_class():
     assert Method.from_controller_config({"_target_": "transfer.controllers.hop.HopController"}).name == "hop"
     assert Method.from_controller_config({"_target_": "a.B"}, name="mine").name == "mine"
+    crawl = "transfer.controllers.terrain_crawl.TerrainCrawlController"
+    assert Method.from_controller_config({"_target_": crawl}).name == "terraincrawl"
+    assert Method.from_controller_config({"_target_": crawl, "blind": True}).name == "crawl"
     with pytest.raises(UserError, match="needs _target_"):
         Method.from_controller_config({"gain": 1.0}, name="x")
     with pytest.raises(UserError, match="two methods are named 'a'"):

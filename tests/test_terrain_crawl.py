@@ -149,6 +149,25 @@ def test_the_shin_check_moves_a_foothold_off_the_far_side_of_a_wall(robot):
     assert spots[True] - knee_dx > wall.start + 0.03 - 1e-9  # the wall now lies behind the knee
 
 
+def test_the_blind_crawl_ignores_the_map_the_crawl_reads(robot):
+    graph, model = robot
+    qpos, qvel = nominal(model, 1)
+    times = np.arange(0.0, 3.0, 0.01)
+
+    def plans(blind: bool, board) -> np.ndarray:
+        crawl = TerrainCrawlController(graph, model, GAIT, blind=blind)
+        if board is not None:
+            crawl.attach(board)
+        return np.stack([crawl.plan(np.array([t]), qpos, qvel) for t in times])
+
+    crawl = TerrainCrawlController(graph, model, GAIT)
+    wall = WallMap(start=qpos[0, 0] + crawl.legs.hip_pos[0, 0] + 0.02)  # just ahead of the fore feet
+    seeing, flat = plans(False, wall), plans(False, FlatMap())
+    assert np.abs(seeing - flat).max() > 0.02  # the crawl on the map lifts over the 6 cm wall
+    np.testing.assert_array_equal(plans(True, wall), flat)  # the blind one steps as on level ground
+    np.testing.assert_array_equal(plans(True, None), flat)  # and needs no map
+
+
 def test_the_crawl_scales_with_the_leg():
     from transfer.controllers.terrain_crawl import CRAWL_GAIT, crawl_gait
 
@@ -159,7 +178,8 @@ def test_the_crawl_scales_with_the_leg():
     assert crawl_gait(0.15) == CRAWL_GAIT
 
 
-def test_the_env_walks_the_crawl_as_its_prior():
+@pytest.mark.parametrize("prior", ["terrain_crawl", "crawl"])
+def test_the_env_walks_the_crawl_as_its_prior(prior):
     import torch
 
     from robots.errors import UserError
@@ -167,10 +187,11 @@ def test_the_env_walks_the_crawl_as_its_prior():
     from transfer.tasks.walk import WalkTask
 
     graph = load_robot("littledog")
-    task = WalkTask(gait_prior="terrain_crawl", height_scan=True, gait_actions=True, prior_level_gain=0.0,
+    task = WalkTask(gait_prior=prior, height_scan=True, gait_actions=True, prior_level_gain=0.0,
                     command_vx_m_s=(0.1, 0.1))
     env = LocomotionEnv(graph, task, 2, seed=0, nthread=1)
-    assert env.prior is not None and isinstance(env.prior.trot, TerrainCrawlController) and env.prior.reads_map
+    assert env.prior is not None and isinstance(env.prior.trot, TerrainCrawlController)
+    assert env.prior.reads_map == (prior == "terrain_crawl") and env.prior.trot.blind == (prior == "crawl")
     x0 = env.sim.qpos[:, 0].copy()
     fell = np.zeros(2, bool)
     for _ in range(400):  # 4 s
@@ -180,4 +201,4 @@ def test_the_env_walks_the_crawl_as_its_prior():
     assert not fell.any()
     np.testing.assert_allclose(speed, 0.1, rtol=0.2)  # the stride is set for the commanded speed (CRAWL_WALK_FRACTION)
     with pytest.raises(UserError, match="one leg per quarter"):
-        WalkTask(gait_prior="terrain_crawl", gait_actions=True, gait_hold=True)
+        WalkTask(gait_prior=prior, gait_actions=True, gait_hold=True)

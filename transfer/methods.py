@@ -41,12 +41,15 @@ class Method:
 
     @staticmethod
     def from_controller_config(node: Mapping | DictConfig, name: str | None = None) -> Method:
-        """A method from a controller config; its name defaults to the class's, less 'Controller' ('trot')."""
+        """A method from a controller config; its name defaults to the class's, less 'Controller' ('trot'),
+        and less 'terrain' for a blind one (`blind: true`: 'crawl')."""
         cfg = node if isinstance(node, DictConfig) else OmegaConf.create(dict(node))
         target = cfg.get("_target_")
         if not isinstance(target, str) or not target:
             raise UserError(f"method {name or '?'}: a controller config needs _target_ (module.Class or module.function)")
         label = name or target.rsplit(".", 1)[-1].removesuffix("Controller").lower()
+        if name is None and cfg.get("blind"):
+            label = label.removeprefix("terrain")
         return Method(label, lambda graph, model: instantiate(cfg, graph=graph, model=model))
 
 

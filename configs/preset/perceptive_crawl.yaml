@@ -5,6 +5,8 @@
 # clip): room to balance and steer, too little to step without the prior. Seed 0 at 925
 # iterations crossed 40 % of littledog_b, the best learned policy there (docs/results.md);
 #   s2r train -m preset=perceptive_crawl seed=0,1,2 max_iterations=925 time_budget_s=5400
+# The blind control is the same run with task.height_scan=false task.gait_prior=crawl (the
+# same crawl on level ground: the crawl on the map reads the map itself).
 defaults:
   - /preset/perceptive
 

@@ -12,7 +12,7 @@ tracking_sigma_m_s: 0.08
 yaw_sigma_rad_s: 0.25
 air_time_target_s: 0.1
 clearance_target_m: 0.04        # the swing height over the ground rewards.foot_clearance asks for [m]
-gait_prior: trot                # trot: residuals on the trot generator (transfer/tasks/gait_prior.py); terrain_trot: the trot on the map (feet follow the terrain, land on level ground, swing over it; with height_scan); terrain_crawl: the crawl on the map (one foot up at a time, the body over the other three); none: from scratch
+gait_prior: trot                # trot: residuals on the trot generator (transfer/tasks/gait_prior.py); terrain_trot: the trot on the map (feet follow the terrain, land on level ground, swing over it; with height_scan); terrain_crawl: the crawl on the map (one foot up at a time, the body over the other three); crawl: the same crawl on level ground (blind); none: from scratch
 heading_gain: 1.0               # the yaw command is a heading [rad], steered at 1 rad/s per rad (0: yaw-rate commands)
 command_heading_rad: [-0.5, 0.5]  # target headings, world frame (0: +x, along the boards)
 gait_actions: false             # true: two more actions set the trot prior's swing height and stride

@@ -80,12 +80,17 @@ class TerrainTrotController(TrotController):
         shin_check: a foothold also needs the ground under the shin, from the foot to the
             knee of the nominal pose, to stay below the shin (`SHIN_MARGIN_M`): a foot that lands
             just past a barrier would rest its shin on it.
+        blind: the map is flat (every height 0, no Sim needed): the same gait with the feet on
+            level ground in the hip frame, what a robot without the map assumes (the blind
+            control of a prior that reads the map; `task.gait_prior=crawl`).
     """
 
     def __init__(self, graph: BodyGraph, model, gait: TrotGait | None = None, speed_m_s: float | None = None,
-                 clearance_m: float | None = None, max_step_m: float | None = None, shin_check: bool = False):
+                 clearance_m: float | None = None, max_step_m: float | None = None, shin_check: bool = False,
+                 blind: bool = False):
         super().__init__(graph, model, gait or TrotGait(), speed_m_s)
         self.shin_check = bool(shin_check)
+        self.blind = bool(blind)
         self._shin = _shin_lines(graph, model, self.legs.names)
         ratio = self.legs.leg_length_m / REFERENCE_LEG_M
         self.clearance_m = 0.015 * ratio if clearance_m is None else float(clearance_m)
@@ -115,13 +120,15 @@ class TerrainTrotController(TrotController):
     def _ground(self, x: np.ndarray, y: np.ndarray, ids: np.ndarray | None = None) -> np.ndarray:
         """Map heights [m] at world points (rows: environments, or those of ids), (rows, ...) in and out."""
         shape = x.shape
+        if self.blind:
+            return np.zeros(shape)
         rows = len(x)
         h = map_ground(self._sim, x.reshape(rows, -1), y.reshape(rows, -1), self.map_error, ids)
         return h.reshape(shape)
 
     def plan(self, time_s, qpos, qvel, stride_scale=None, lift_scale=None, stride_from_scale=None) -> np.ndarray:
         targets = super().plan(time_s, qpos, qvel, stride_scale, lift_scale, stride_from_scale)
-        if self._sim is None:
+        if self._sim is None and not self.blind:
             raise UserError("controller=terrain_trot needs the map: run it through transfer.episodes.run_episode "
                             "(s2r eval, s2r rollout), or attach(sim) first")
         targets = targets.copy()

@@ -10,7 +10,8 @@ stride scaled by the commanded speed and its heading feedback off, since the com
 sets the yaw rate) proposes set-points, and the policy adds joint offsets. The policy
 sees the gait phase. The generator makes learning fast on two cores; the policy does
 the balancing, speed tracking and terrain adaptation. `prior: none` trains from scratch;
-`prior: terrain_crawl` is the crawl on the map (`transfer.controllers.terrain_crawl`);
+`prior: terrain_crawl` is the crawl on the map (`transfer.controllers.terrain_crawl`), `prior: crawl`
+the same crawl on level ground (blind: the control of a perceptive policy on the crawl);
 `prior: terrain_trot` is the trot on the map (`transfer.controllers.terrain_trot`: feet
 that follow the terrain, land on level ground and swing over what lies ahead), for a
 perceptive policy: it reads the map the policy's scan reads, displaced by the same map
@@ -98,21 +99,22 @@ class TrotPrior:
 
     @staticmethod
     def build(graph, model, gait: TrotGait | None = None, min_lift: float = 0.0, terrain: bool = False,
-              hold: bool = False, action_scale: float = 1.0, crawl: bool = False) -> TrotPrior:
+              hold: bool = False, action_scale: float = 1.0, crawl: bool = False, blind: bool = False) -> TrotPrior:
         """The trot of graph's legs (sizes scaled to them); LegError if it has none the trot can drive.
         terrain: the trot on the map (`TerrainTrotController`), which needs `attach(sim)`; crawl: the
-        crawl on the map instead (`TerrainCrawlController`, four legs); hold: the gait actions are held
+        crawl on the map instead (`TerrainCrawlController`, four legs); blind: the crawl on level ground
+        instead of the map (`TerrainCrawlController(blind=True)`); hold: the gait actions are held
         per half-cycle (`GaitHold`); action_scale: the policy's gait outputs are multiplied by it
         before the clip to [-1, 1]."""
         fraction = WALK_FRACTION
+        gait = dataclasses.replace(gait or TrotGait(), heading_gain=0.0, ramp_s=0.0)
         if crawl:
             from transfer.controllers.terrain_crawl import CRAWL_WALK_FRACTION, TerrainCrawlController
 
-            kind: type[TrotController] = TerrainCrawlController
             fraction = CRAWL_WALK_FRACTION
+            trot: TrotController = TerrainCrawlController(graph, model, gait, blind=blind)
         else:
-            kind = TerrainTrotController if terrain else TrotController
-        trot = kind(graph, model, dataclasses.replace(gait or TrotGait(), heading_gain=0.0, ramp_s=0.0))
+            trot = (TerrainTrotController if terrain else TrotController)(graph, model, gait)
         g = trot.gait
         assert g.step_length_m is not None and g.period_s is not None
         return TrotPrior(trot, fraction * g.step_length_m / (g.duty * g.period_s), min_lift,
@@ -141,8 +143,8 @@ class TrotPrior:
 
     @property
     def reads_map(self) -> bool:
-        """Whether the trot reads the terrain (`task.gait_prior=terrain_trot`): it needs `attach`."""
-        return isinstance(self.trot, TerrainTrotController)
+        """Whether the trot reads the terrain (`task.gait_prior=terrain_trot`, `terrain_crawl`): it needs `attach`."""
+        return isinstance(self.trot, TerrainTrotController) and not self.trot.blind
 
     def attach(self, sim) -> None:
         """The Sim whose boards the terrain trot reads (its map error: `set_map_error`)."""

@@ -12,7 +12,8 @@ prior is the trot generator's set-points (`gait_prior: trot`, `transfer.tasks.ga
 the trot on the map (`gait_prior: terrain_trot`: terrain-following feet, level footholds,
 swings over the ground ahead, read from the same map as the height scan), the crawl on the
 map (`gait_prior: terrain_crawl`: one foot in the air at a time, the body over the other
-three, `transfer.controllers.terrain_crawl.crawl_gait`) or the nominal pose (`gait_prior: none`). With `gait_actions`, two more actions set the
+three, `transfer.controllers.terrain_crawl.crawl_gait`), the same crawl on level ground
+(`gait_prior: crawl`, blind) or the nominal pose (`gait_prior: none`). With `gait_actions`, two more actions set the
 prior's swing height and stride each step (`TrotPrior.gait`), so the policy can step
 over obstacles the prior's lift would stub; with `gait_hold` they are read once per
 half-cycle, at a pair's lift-off, and held through its swing (`GaitHold`).
@@ -61,9 +62,10 @@ import numpy as np
 from robots.graph import NOMINAL_KEY, BodyGraph
 from transfer.spatial import inverse_rotated, quat_to_mat, yaw
 
-GAIT_PRIORS = ("trot", "terrain_trot", "terrain_crawl", "none")
+GAIT_PRIORS = ("trot", "terrain_trot", "terrain_crawl", "crawl", "none")
 """task.gait_prior: the trot generator, the trot on the map (`transfer.controllers.terrain_trot`), the crawl
-on the map (`transfer.controllers.terrain_crawl`), or none."""
+on the map (`transfer.controllers.terrain_crawl`), the same crawl on level ground (blind), or none."""
+CRAWL_PRIORS = ("terrain_crawl", "crawl")
 GAIT_ACTIONS = 2
 """Actions after the joint offsets with `gait_actions`: swing height and stride (`TrotPrior.gait`)."""
 
@@ -99,7 +101,7 @@ class WalkTask:
     yaw_sigma_rad_s: float = 0.25
     air_time_target_s: float = 0.1
     clearance_target_m: float = 0.04  # the swing height over the ground that foot_clearance asks for [m]
-    gait_prior: str = "trot"  # trot: residuals on a trot generator (transfer.tasks.gait_prior); terrain_trot; none
+    gait_prior: str = "trot"  # trot: residuals on a trot generator (transfer.tasks.gait_prior); GAIT_PRIORS
     heading_gain: float = 0.0  # >0: the yaw command is a heading, tracked at this rate [1/s]
     command_heading_rad: tuple[float, float] = (-0.5, 0.5)  # target headings (heading_gain > 0) [rad]
     height_scan: bool = False  # the policy also sees the terrain around the base (transfer.height_scan)
@@ -125,11 +127,11 @@ class WalkTask:
             from robots.errors import UserError
 
             raise UserError("task.gait_actions=true modulates the trot prior: it needs task.gait_prior=trot or terrain_trot")
-        if self.gait_hold and self.gait_prior == "terrain_crawl":
+        if self.gait_hold and self.gait_prior in CRAWL_PRIORS:
             from robots.errors import UserError
 
             raise UserError("task.gait_hold=true holds the gait actions per half-cycle of a trot: "
-                            "the crawl (task.gait_prior=terrain_crawl) steps one leg per quarter; drop gait_hold")
+                            f"the crawl (task.gait_prior={self.gait_prior}) steps one leg per quarter; drop gait_hold")
         if self.tracking_cycles < 0 or (self.tracking_cycles > 0 and self.gait_prior == "none"):
             from robots.errors import UserError
 
@@ -190,7 +192,7 @@ class WalkTask:
         from transfer.tasks.gait_prior import TrotPrior
 
         try:
-            if self.gait_prior == "terrain_crawl":
+            if self.gait_prior in CRAWL_PRIORS:
                 from robots.legs import Legs
                 from transfer.controllers.terrain_crawl import crawl_gait
 
@@ -201,7 +203,7 @@ class WalkTask:
                 gait = TrotGait(level_gain=self.prior_level_gain, stance_scale=self.prior_stance_scale)
             return TrotPrior.build(graph, model, gait, min_lift=self.min_lift, terrain=self.gait_prior != "trot",
                                    hold=self.gait_hold, action_scale=self.gait_action_scale,
-                                   crawl=self.gait_prior == "terrain_crawl")
+                                   crawl=self.gait_prior in CRAWL_PRIORS, blind=self.gait_prior == "crawl")
         except LegError as err:
             raise UserError(f"task.gait_prior=trot: {err}; or train with task.gait_prior=none") from None
         except UserError as err:
