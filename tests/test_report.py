@@ -198,3 +198,21 @@ def test_each_board_class_pools_its_members_and_is_tested_between_methods():
     none = sum(r["success"] for r in rows if r["board"] == "steps" and r["method"] == "none")
     assert t["success_p"] == pytest.approx(compare_rates(steps["successes"], 30, none, 30))
     assert "steps: trot" in format_classes(classes, tests)
+
+
+def test_the_robustness_plot_has_a_panel_per_swept_param_and_robot(tmp_path, caplog):
+    from matplotlib.image import imread
+
+    from transfer.report_plots import plot_robustness
+
+    rng = np.random.default_rng(0)
+    rows = [_episode(rng, "littledog", "b", f"{p}_{v}", "trot", k, sweep_param=p, sweep_value=v)
+            for p in ("map_offset_cm", "scan_latency_ms") for v in (0.0, 2.0) for k in range(5)]
+    summary = summarize_rows(rows, np.random.default_rng(0))
+    with caplog.at_level("WARNING"):
+        assert plot_robustness(summary, tmp_path / "both.png")
+    assert imread(tmp_path / "both.png").shape[0] == pytest.approx(2 * 3.2 * 110, rel=0.02)  # one per param
+    assert plot_robustness(summary, tmp_path / "one.png", param="scan_latency_ms")
+    assert imread(tmp_path / "one.png").shape[0] == pytest.approx(3.2 * 110, rel=0.02)
+    assert not plot_robustness(summary, tmp_path / "none.png", param="terrain/friction")
+    assert not caplog.records

@@ -140,28 +140,24 @@ def plot_speed_vs_height(summary: list[dict], path: Path) -> bool:
 
 def plot_robustness(summary: list[dict], path: Path, train_range: tuple[float, float] | None = None,
                     param: str | None = None) -> bool:
-    """Success against one swept Param per method, Wilson band, training range shaded.
+    """Success against a swept Param per method, Wilson band, training range shaded.
 
     Members at the same `sweep_value` are merged (successes and episodes added). With
-    `param=None` the first `sweep_param` found is used (a warning if there are several).
+    `param=None` every `sweep_param` found gets its own panels (one per robot each).
     """
     rows = [r for r in summary if not r["pooled"] and r.get("sweep_value") is not None]
     if not rows:
         logger.info("skipping %s: no per-member rows with sweep_value", path.name)
         return False
     params = list(dict.fromkeys(r.get("sweep_param") for r in rows))
-    if param is None:
-        param = params[0]
-        if len(params) > 1:
-            logger.warning("%s: several swept params %s; plotting %r only", path.name, params, param)
-    rows = [r for r in rows if r.get("sweep_param") == param]
-    if not rows:
+    if param is not None and param not in params:
         logger.info("skipping %s: no rows sweep %r (swept: %s)", path.name, param, params)
         return False
     colors = _colors(rows)
-    bodies = _by_robot(rows)
-    fig, axes = _figure(len(bodies), 7.0, 3.2)
-    for ax, (robot, body) in zip(axes, bodies.items()):
+    panels = [(robot, p, body) for p in ([param] if param is not None else params)
+              for robot, body in _by_robot([r for r in rows if r.get("sweep_param") == p]).items()]
+    fig, axes = _figure(len(panels), 7.0, 3.2)
+    for ax, (robot, swept, body) in zip(axes, panels):
         if train_range is not None:
             ax.axvspan(*train_range, color="0.85", label="training range")
         for method in dict.fromkeys(r["method"] for r in body):
@@ -173,7 +169,7 @@ def plot_robustness(summary: list[dict], path: Path, train_range: tuple[float, f
             ax.plot(xs, np.array(s) / np.array(n), "o-", color=colors[method], label=method)
             ax.fill_between(xs, ci[:, 0], ci[:, 1], color=colors[method], alpha=0.15, lw=0)
         ax.set_ylim(0, 1.05)
-        ax.set_xlabel(param or "sweep value")
+        ax.set_xlabel(swept or "sweep value")
         ax.set_ylabel("success rate")
         ax.set_title(f"{robot}: robustness (95% Wilson band)")
         ax.legend(fontsize=8)
