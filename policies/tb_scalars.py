@@ -33,10 +33,14 @@ CHUNK_TAGS = {
     "curriculum_factor": "s2r/curriculum/factor",
     "train_no_fall": "s2r/curriculum/train_no_fall",
     "heldout_success": "s2r/heldout_success",
+    "joint_std": "s2r/exploration/joint_std",
+    "swing_std": "s2r/exploration/swing_std",
+    "stride_std": "s2r/exploration/stride_std",
 }
 """History row key -> tag. Success and the chunk's training no-fall rate are in [0, 1]; speed [cm/s];
 training wall time [s] (across resumes); the curriculum's level and width factor are those after the
-chunk's update, which the next chunk trains at (`policies.training`)."""
+chunk's update, which the next chunk trains at (`policies.training`); the exploration std of the
+actor's actions after the chunk, in action units (`policies.exploration`)."""
 TIME_TO_WALK_TAG = "s2r/time_to_walk_s"
 """Training wall time [s] at which nominal success first reached the bar; written once reached."""
 TIME_TAGS = ("s2r/nominal_success", "s2r/nominal_speed_cm_s")

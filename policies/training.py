@@ -11,7 +11,8 @@ used to choose it. rsl_rl's own
 per-iteration report is redirected to `rsl_rl.log` in the run directory.
 The chunk's checks (nominal success and speed, curriculum level, time to walk) also go
 to TensorBoard as `s2r/...` scalars beside rsl_rl's, in the run directory
-(`policies.tb_scalars`).
+(`policies.tb_scalars`), with the actor's exploration std per group of actions
+(`policies.exploration`: joint offsets, and the swing height and stride of gait actions).
 
 If the env's DR has a curriculum (`transfer.dr.Curriculum`), training starts at its
 level 0; after each chunk the level is updated with the chunk's no-fall rate,
@@ -51,11 +52,13 @@ from omegaconf import DictConfig, OmegaConf
 from policies.checkpoints import TrainState, completed_iterations, make_saves_atomic
 from policies.controller import PolicyController
 from policies.deploy import recorded_method
+from policies.exploration import exploration_std
 from policies.nominal import WALK_SPEED_CM_S, evaluate_nominal
 from policies.tb_scalars import write_chunk
 from robots.errors import UserError
 from transfer.files import write_json
 from transfer.parameter_set import ParameterSet
+from transfer.tasks.walk import GAIT_ACTIONS
 
 log = logging.getLogger(__name__)
 
@@ -203,7 +206,8 @@ def train(runner, env, graph, task, out: Path, budget: TrainBudget, walk: WalkCh
         rew = float(np.mean(rewards)) if rewards else float("nan")
         row = {"iteration": it, "wall_time_s": wall, "env_steps": it * steps_per_it,
                "steps_per_s": chunk * steps_per_it / chunk_s, "mean_reward": rew,
-               "train_episodes": ended, "train_diverged": diverged, **ev}
+               "train_episodes": ended, "train_diverged": diverged, **ev,
+               **exploration_std(runner.alg.actor, GAIT_ACTIONS if getattr(task, "gait_actions", False) else 0)}
         if curriculum is not None:
             row.update(curriculum.step())
         chunks += 1

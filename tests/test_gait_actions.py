@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from types import SimpleNamespace
+
 import numpy as np
 import pytest
 import torch
@@ -280,3 +282,19 @@ def test_training_logs_the_swing_height_and_stride_the_gait_actions_asked_for():
     expected = env.prior.asked(action[:, -2:].numpy())
     assert ended[0]["/gait/swing_height_cm"] == pytest.approx(100 * expected[:, 0].mean())
     assert ended[0]["/gait/stride_factor"] == pytest.approx(expected[:, 1].mean())
+
+
+def test_the_exploration_std_splits_the_joint_offsets_from_the_gait_actions():
+    import torch
+    from rsl_rl.modules.distribution import GaussianDistribution
+
+    from policies.exploration import exploration_std
+
+    actor = SimpleNamespace(distribution=GaussianDistribution(14, init_std=0.5))
+    with torch.no_grad():
+        actor.distribution.std_param[:] = torch.tensor([0.2] * 6 + [0.4] * 6 + [0.9, 1e-9])
+    got = exploration_std(actor, gait_actions=2)
+    assert got == pytest.approx({"joint_std": 0.3, "swing_std": 0.9, "stride_std": 1e-6})  # clamped as it samples
+    logstd = SimpleNamespace(distribution=GaussianDistribution(3, init_std=0.5, std_type="log"))
+    assert exploration_std(logstd) == pytest.approx({"joint_std": 0.5})
+    assert exploration_std(SimpleNamespace()) == {}  # no std of its own (a student)

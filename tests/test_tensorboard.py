@@ -43,11 +43,16 @@ def test_training_chunks_write_nominal_checks_and_curriculum_beside_rsl_rls_scal
     assert steps == [0, 1]
     for tag, key in [("s2r/nominal_success", "success_rate"), ("s2r/nominal_speed_cm_s", "speed_cm_s"),
                      ("s2r/curriculum/level", "curriculum_level"), ("s2r/curriculum/factor", "curriculum_factor"),
-                     ("s2r/wall_time_s", "wall_time_s")]:
+                     ("s2r/wall_time_s", "wall_time_s"), ("s2r/exploration/joint_std", "joint_std")]:
         got = _series(ea, tag)
         assert [s for s, _ in got] == steps, tag
         assert [v for _, v in got] == pytest.approx([r[key] for r in history], rel=1e-6), tag
     assert [v for _, v in _series(ea, "s2r/curriculum/level")] == [1, 2]  # the level widened twice
+    import torch
+
+    saved = torch.load(tmp_path / "model_1.pt", weights_only=False)["actor_state_dict"]["distribution.std_param"]
+    assert history[-1]["joint_std"] == pytest.approx(float(saved.mean()), rel=1e-6)  # the std the actor samples with
+    assert "swing_std" not in history[-1]  # no gait actions
     assert [s for s, _ in _series(ea, "s2r/nominal_success/time")] == [int(r["wall_time_s"]) for r in history]
 
 
