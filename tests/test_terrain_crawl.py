@@ -182,7 +182,6 @@ def test_the_crawl_scales_with_the_leg():
 def test_the_env_walks_the_crawl_as_its_prior(prior):
     import torch
 
-    from robots.errors import UserError
     from transfer.env import LocomotionEnv
     from transfer.tasks.walk import WalkTask
 
@@ -200,5 +199,31 @@ def test_the_env_walks_the_crawl_as_its_prior(prior):
     speed = (env.sim.qpos[:, 0] - x0) / 4.0
     assert not fell.any()
     np.testing.assert_allclose(speed, 0.1, rtol=0.2)  # the stride is set for the commanded speed (CRAWL_WALK_FRACTION)
-    with pytest.raises(UserError, match="one leg per quarter"):
-        WalkTask(gait_prior=prior, gait_actions=True, gait_hold=True)
+
+
+
+def test_a_held_crawl_swing_is_read_at_each_quarter_and_its_stride_every_step(robot):
+    from transfer.tasks.walk import WalkTask
+
+    graph, model = robot
+    prior = WalkTask(gait_prior="terrain_crawl", gait_actions=True, gait_hold=True, prior_level_gain=0.0
+                     ).prior(graph, model)
+    prior.attach(FlatMap())
+    qpos, qvel = nominal(model, 1)
+    cmd = np.array([[prior.nominal_speed_m_s, 0.0]])
+    quarter, dt = prior.trot.gait.period_s / 4, 0.01
+    rng = np.random.default_rng(0)
+    held, first = [], {}
+    for t in np.arange(0.0, 8 * quarter - 1e-9, dt):
+        a = rng.uniform(-1.0, 1.0, (1, 2))  # new actions every step, as an exploring policy's
+        lift, stride = prior.gait(a)
+        first.setdefault(int(t / quarter + 1e-9), lift[0])
+        prior.ctrl(np.array([t]), qpos, cmd, a, qvel)  # the set-points read the hold
+        held.append(prior.hold.lift[0])
+        _, passed, before = prior.hold(np.array([t]), lift, stride)
+        np.testing.assert_array_equal(passed, stride)  # the stride passes through, every step
+        assert before is None
+    k = (np.arange(len(held)) * dt / quarter + 1e-9).astype(int)
+    for q, lift in first.items():  # one swing height per quarter: the one asked at its first step
+        np.testing.assert_array_equal(np.array(held)[k == q], lift)
+    assert len(set(first.values())) == 8

@@ -17,7 +17,7 @@ heading_gain: 1.0               # the yaw command is a heading [rad], steered at
 command_heading_rad: [-0.5, 0.5]  # target headings, world frame (0: +x, along the boards)
 gait_actions: false             # true: two more actions set the trot prior's swing height and stride
 min_lift: 0.0                   # with gait_actions: the lowest swing, a fraction of the prior's (1: never below it)
-gait_hold: false                # with gait_actions: read them once per half-cycle, at a pair's lift-off, and hold them through its swing
+gait_hold: false                # with gait_actions: read them once per half-cycle, at a pair's lift-off, and hold them through its swing (the crawl: its swing height once per quarter)
 gait_action_scale: 1.0          # with gait_actions: gait units per unit of the policy's output, clipped to [-1, 1] after (1/action_clip: the whole output spans them)
 prior_level_gain: 1.0           # the prior's roll/pitch levelling of its foot heights; 0: off (an actuator delay destabilizes it)
 prior_stance_scale: 1.0         # the prior's stance height over robot.yaml's pose (LittleDog 1.09: the trunk 1.1 cm higher); the height reward follows it

@@ -28,7 +28,9 @@ With `hold=True` (`task.gait_hold`) the gait actions are read once per half-cycl
 diagonal pair lifts off, and held through that swing (`GaitHold`): an exploring policy's
 per-step noise then makes one coherent swing height and stride per step of the gait rather
 than a foot target that jitters within each swing, and the stride moves from the one before
-without a jump (`TrotController.foot_targets`). Measured on LittleDog's preset, the held
+without a jump (`TrotController.foot_targets`); on the crawl the swing height is read at
+each quarter's start (its body shift, then one leg's swing) and held through it, the stride
+read every step. Measured on LittleDog's preset, the held
 lift still falls to a shuffle on the terrain trot (docs/results.md). `action_scale`
 (`task.gait_action_scale`) sets how far one unit of the policy's output moves them: at 1 the
 policy's exploration noise (its std of 0.3-0.5 per action) throws the swing height by up to
@@ -60,19 +62,27 @@ class GaitHold:
 
         hold = GaitHold(period_s)
         lift, stride, stride_before = hold(time_s, lift, stride)   # (n,) each, every control step
+        hold = GaitHold(period_s, slots=4, stride=False)           # the crawl: the swing per quarter
 
-    An environment whose time runs back (a new episode) starts over: its stride before is its first.
+    `slots` per cycle (2: the trot's half-cycles; 4: the crawl's quarters, each its body shift and
+    then one leg's swing); with `stride=False` only the swing height is held, and the stride given
+    every step passes through (stride_before: None), as the crawl's stance feet blend no held
+    stride. An environment whose time runs back (a new episode) starts over: its stride before is
+    its first.
     """
 
-    def __init__(self, period_s: float):
-        self.half_s = 0.5 * period_s
+    def __init__(self, period_s: float, slots: int = 2, stride: bool = True):
+        if slots < 1:
+            raise ValueError(f"slots={slots}: a gait cycle holds at least one slot")
+        self.half_s = period_s / slots  # one slot [s]
+        self.holds_stride = bool(stride)
         self.index = np.zeros(0, dtype=np.int64)  # (n,) the half-cycle each holds, -1: none yet
         self.lift = np.zeros(0)
         self.stride = np.zeros(0)
         self.stride_before = np.zeros(0)
 
     def __call__(self, time_s: np.ndarray, lift: np.ndarray, stride: np.ndarray
-                 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+                 ) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
         n = len(lift)
         if len(self.index) != n:
             self.index = np.full(n, -1, dtype=np.int64)
@@ -86,6 +96,8 @@ class GaitHold:
             self.stride = np.where(new, stride, self.stride)
             self.lift = np.where(new, lift, self.lift)
             self.index = k
+        if not self.holds_stride:
+            return self.lift.copy(), np.asarray(stride, float).copy(), None
         return self.lift.copy(), self.stride.copy(), self.stride_before.copy()
 
 
@@ -94,7 +106,7 @@ class TrotPrior:
     trot: TrotController
     nominal_speed_m_s: float  # the speed the unscaled stride gives (measured: the trot 0.65 of no-slip, the crawl 0.98)
     min_lift: float = 0.0  # the lift factor at gait action -1 (1: never below the prior's swing)
-    hold: GaitHold | None = None  # the gait actions held per half-cycle (`GaitHold`), or read every step
+    hold: GaitHold | None = None  # the gait actions held per half-cycle (the crawl's swing per quarter: `GaitHold`), or read every step
     action_scale: float = 1.0  # gait units per unit of the policy's output, before the clip to [-1, 1]
 
     @staticmethod
@@ -104,7 +116,7 @@ class TrotPrior:
         terrain: the trot on the map (`TerrainTrotController`), which needs `attach(sim)`; crawl: the
         crawl on the map instead (`TerrainCrawlController`, four legs); blind: the crawl on level ground
         instead of the map (`TerrainCrawlController(blind=True)`); hold: the gait actions are held
-        per half-cycle (`GaitHold`); action_scale: the policy's gait outputs are multiplied by it
+        per half-cycle (`GaitHold`; the crawl's swing height per quarter, its stride read every step); action_scale: the policy's gait outputs are multiplied by it
         before the clip to [-1, 1]."""
         fraction = WALK_FRACTION
         gait = dataclasses.replace(gait or TrotGait(), heading_gain=0.0, ramp_s=0.0)
@@ -117,13 +129,13 @@ class TrotPrior:
             trot = (TerrainTrotController if terrain else TrotController)(graph, model, gait)
         g = trot.gait
         assert g.step_length_m is not None and g.period_s is not None
-        return TrotPrior(trot, fraction * g.step_length_m / (g.duty * g.period_s), min_lift,
-                         GaitHold(g.period_s) if hold else None, action_scale)
+        held = (GaitHold(g.period_s, slots=4, stride=False) if crawl else GaitHold(g.period_s)) if hold else None
+        return TrotPrior(trot, fraction * g.step_length_m / (g.duty * g.period_s), min_lift, held, action_scale)
 
     def ctrl(self, time_s: np.ndarray, qpos: np.ndarray, command: np.ndarray,
              gait: np.ndarray | None = None, qvel: np.ndarray | None = None) -> np.ndarray:
         """Set-points of the trot at the commanded speed; gait (n, 2) actions modulate lift and stride
-        (held per half-cycle with `hold`); qvel (n, nv): the terrain trot's footholds lead the body's
+        (held per half-cycle, the crawl's swing per quarter, with `hold`); qvel (n, nv): the terrain trot's footholds lead the body's
         travel (the trot's feedback is off)."""
         scale = np.clip(command[:, 0] / self.nominal_speed_m_s, 0.0, 2.0)
         lift, before = None, None

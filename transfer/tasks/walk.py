@@ -16,7 +16,8 @@ three, `transfer.controllers.terrain_crawl.crawl_gait`), the same crawl on level
 (`gait_prior: crawl`, blind) or the nominal pose (`gait_prior: none`). With `gait_actions`, two more actions set the
 prior's swing height and stride each step (`TrotPrior.gait`), so the policy can step
 over obstacles the prior's lift would stub; with `gait_hold` they are read once per
-half-cycle, at a pair's lift-off, and held through its swing (`GaitHold`).
+half-cycle, at a pair's lift-off, and held through its swing (`GaitHold`; on the crawl the
+swing height once per quarter, through its body shift and swing).
 
 Observation `policy` (the deployable one, proprioception only), per environment:
   base angular velocity in the base frame (3) [rad/s] · gravity direction in the base
@@ -107,7 +108,7 @@ class WalkTask:
     height_scan: bool = False  # the policy also sees the terrain around the base (transfer.height_scan)
     gait_actions: bool = False  # two more actions set the trot prior's swing height and stride (gait_prior)
     min_lift: float = 0.0  # the lowest swing the gait actions ask for, as a fraction of the prior's (1: never below it)
-    gait_hold: bool = False  # the gait actions are read at each half-cycle's lift-off and held through it (GaitHold)
+    gait_hold: bool = False  # the gait actions are read at each half-cycle's lift-off and held through it (GaitHold; the crawl: the swing per quarter)
     gait_action_scale: float = 1.0  # gait units per unit of the policy's output (1/action_clip: the whole output spans them)
     prior_level_gain: float = 1.0  # the prior's roll/pitch levelling of its foot heights (TrotGait.level_gain); 0: off
     prior_stance_scale: float = 1.0  # the prior's stance height over robot.yaml's (the crawl's: over its own 1.15); the height reward follows it
@@ -127,11 +128,6 @@ class WalkTask:
             from robots.errors import UserError
 
             raise UserError("task.gait_actions=true modulates the trot prior: it needs task.gait_prior=trot or terrain_trot")
-        if self.gait_hold and self.gait_prior in CRAWL_PRIORS:
-            from robots.errors import UserError
-
-            raise UserError("task.gait_hold=true holds the gait actions per half-cycle of a trot: "
-                            f"the crawl (task.gait_prior={self.gait_prior}) steps one leg per quarter; drop gait_hold")
         if self.tracking_cycles < 0 or (self.tracking_cycles > 0 and self.gait_prior == "none"):
             from robots.errors import UserError
 
