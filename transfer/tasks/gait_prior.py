@@ -74,9 +74,9 @@ class GaitHold:
     def __init__(self, period_s: float, slots: int = 2, stride: bool = True):
         if slots < 1:
             raise ValueError(f"slots={slots}: a gait cycle holds at least one slot")
-        self.half_s = period_s / slots  # one slot [s]
+        self.slot_s = period_s / slots  # one slot [s]
         self.holds_stride = bool(stride)
-        self.index = np.zeros(0, dtype=np.int64)  # (n,) the half-cycle each holds, -1: none yet
+        self.index = np.zeros(0, dtype=np.int64)  # (n,) the slot each holds, -1: none yet
         self.lift = np.zeros(0)
         self.stride = np.zeros(0)
         self.stride_before = np.zeros(0)
@@ -88,7 +88,7 @@ class GaitHold:
             self.index = np.full(n, -1, dtype=np.int64)
             self.lift, self.stride, self.stride_before = np.ones(n), np.ones(n), np.ones(n)
         # 1e-9: a control step that lands on a boundary reads as the new half-cycle
-        k = np.floor(np.broadcast_to(np.asarray(time_s, float), (n,)) / self.half_s + 1e-9).astype(np.int64)
+        k = np.floor(np.broadcast_to(np.asarray(time_s, float), (n,)) / self.slot_s + 1e-9).astype(np.int64)
         new = k != self.index
         if new.any():
             restart = new & ((self.index < 0) | (k < self.index))
