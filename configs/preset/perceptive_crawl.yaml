@@ -2,8 +2,9 @@
 # s2r train preset=perceptive_crawl: the perceptive preset on the crawl on the map
 # (task.gait_prior: terrain_crawl, one foot in the air at a time, the body over the other three)
 # with joint offsets a third as large as the preset's (0.03 rad per unit, +-0.09 rad after the
-# clip): room to balance and steer, too little to step without the prior. Seed 0 at 925
-# iterations crossed 40 % of littledog_b, the best learned policy there (docs/results.md);
+# clip): room to balance and steer, too little to step without the prior. Seeds 0 / 1 / 2 at
+# 925 iterations crossed 40 / 41 / 37 % of littledog_b, the best learned policies there
+# (docs/results.md);
 #   s2r train -m preset=perceptive_crawl seed=0,1,2 max_iterations=925 time_budget_s=5400
 # The blind control is the same run with task.height_scan=false task.gait_prior=crawl (the
 # same crawl on level ground: the crawl on the map reads the map itself).
