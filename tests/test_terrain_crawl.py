@@ -227,3 +227,44 @@ def test_a_held_crawl_swing_is_read_at_each_quarter_and_its_stride_every_step(ro
     for q, lift in first.items():  # one swing height per quarter: the one asked at its first step
         np.testing.assert_array_equal(np.array(held)[k == q], lift)
     assert len(set(first.values())) == 8
+
+
+def test_the_planned_landing_puts_the_feet_where_the_footholds_were_chosen(robot):
+    from transfer.episodes import run_episode
+    from transfer.sim import Sim
+
+    graph, _ = robot
+    gait = TrotGait(period_s=1.0, step_length_m=0.10, step_height_m=0.04, stance_scale=1.15,
+                    speed_gain=0.0, placement_gain=0.0)
+    misses = {}
+    for planned in (False, True):
+        sim = Sim(graph, 2, seed=0, nthread=1)
+        crawl = TerrainCrawlController(graph, sim.model, gait, planned_landing=planned)
+        feet = [sim.model.geom(f).id for f in crawl.legs.names]
+        xpos = sim.batch.bind("geom_xpos")
+        miss, was = [], [None]
+
+        def touchdowns(k, crawl=crawl, feet=feet, xpos=xpos, miss=miss, was=was):
+            swing = crawl._swing(sim.time)[0]
+            if was[0] is not None and crawl.footholds is not None:
+                for e, leg in zip(*np.nonzero(was[0] & ~swing)):
+                    miss.append(xpos[e, feet[leg], 0] - crawl.footholds[e, leg, 0])
+            was[0] = swing
+
+        run_episode(sim, crawl, 6.0, after_step=touchdowns)
+        misses[planned] = np.abs(np.array(miss[8:]))  # after the ramp's first cycle
+    assert len(misses[True]) >= 30
+    # the base's speed at a lift-off is the crawl's body shift, not its travel over the swing
+    assert misses[True].mean() < 0.01
+    assert misses[True].mean() < 0.5 * misses[False].mean()
+
+
+@pytest.mark.parametrize("prior", ["terrain_crawl", "terrain_trot"])
+def test_the_task_hands_its_foothold_options_to_the_prior_on_the_map(robot, prior):
+    from transfer.tasks.walk import WalkTask
+
+    graph, model = robot
+    for on in (False, True):
+        trot = WalkTask(gait_prior=prior, prior_planned_landing=on, prior_hole_check=on).prior(graph, model).trot
+        assert isinstance(trot, TerrainTrotController)
+        assert trot.planned_landing == on and trot.hole_check == on

@@ -153,3 +153,42 @@ def test_the_scripted_configs_trot_does_not_level(robot):
     qpos[1, 3:7] = [np.cos(0.1), 0.0, np.sin(0.1), 0.0]  # the second trunk pitched 0.2 rad
     z = trot.foot_targets(np.ones(2), qpos)[..., 2]
     np.testing.assert_allclose(z[1], z[0], atol=1e-12)
+
+
+class GapMap:
+    """Flat ground with a gap whose level floor lies `depth` below, from x = start for width (far_rim False:
+    a drop that goes on, a step down)."""
+
+    def __init__(self, start: float, width: float, depth: float = 0.064, far_rim: bool = True):
+        self.start, self.width, self.depth, self.far_rim = start, width, depth, far_rim
+
+    def ground_height_rows(self, x, y, ids=None):
+        x = np.asarray(x, dtype=float)
+        inside = (x >= self.start) & ((x < self.start + self.width) | (not self.far_rim))
+        return np.where(inside, -self.depth, 0.0)
+
+
+def test_a_foothold_in_a_gap_moves_onto_its_rim_and_one_down_a_step_stays(robot):
+    graph, model = robot
+    qpos, qvel = nominal(model, 1)
+    ground, shift = {}, {}
+    for check in (False, True):
+        for far_rim in (True, False):
+            trot = TerrainTrotController(graph, model, hole_check=check)
+            g, k, leg = trot.gait, 0, trot.legs.leg_length_m
+            t0 = (g.duty - trot._phase[k]) * g.period_s % g.period_s + 10 * g.period_s
+            before, after = np.array([t0 - 0.002]), np.array([t0 + 0.002])
+            targets = TrotController.plan(trot, after, qpos, qvel)
+            land_x = qpos[0, 0] + trot.legs.hip_pos[k, 0] + targets[0, k, 0] + g.step_length_m
+            # only the farthest shift back (0.3 leg lengths) keeps the footprint on the near rim
+            start = land_x - 0.3 * leg + trot._radius[k] + FOOTHOLD_MARGIN_M + 0.002
+            board = GapMap(start, width=1.0 * leg, far_rim=far_rim)
+            trot.attach(board)
+            trot.plan(before, qpos, qvel)
+            trot.plan(after, qpos, qvel)
+            shift[check, far_rim] = trot._shift[0, k]
+            ground[check, far_rim] = board.ground_height_rows(np.array([land_x + shift[check, far_rim]]), None)[0]
+    assert ground[False, True] == -0.064  # the gap's level floor is a foothold to the trot
+    assert ground[True, True] == 0.0  # with the check the foot lands on the near rim
+    assert shift[True, True] == pytest.approx(-0.3 * trot.legs.leg_length_m)
+    assert shift[True, False] == shift[False, False]  # down a step with no far rim: the same foothold

@@ -111,14 +111,15 @@ class TerrainCrawlController(TerrainTrotController):
     def __init__(self, graph: BodyGraph, model, gait: TrotGait | None = None, speed_m_s: float | None = None,
                  clearance_m: float | None = None, max_step_m: float | None = None,
                  shift_fraction: float = 0.4, shift_gain: float = 1.0, margin_m: float | None = None,
-                 blind: bool = False):
+                 blind: bool = False, hole_check: bool = False, planned_landing: bool = False):
         if not 0.0 <= shift_fraction < 1.0:
             raise ValueError(f"shift_fraction={shift_fraction:g}: use one in [0, 1) (the share of each quarter "
                              f"with four feet down)")
         if shift_gain < 0:
             raise ValueError(f"shift_gain={shift_gain:g} must be >= 0 (1: onto its point in the support triangle)")
         gait = dataclasses.replace(gait or TrotGait(), duty=crawl_duty(shift_fraction))
-        super().__init__(graph, model, gait, speed_m_s, clearance_m, max_step_m, shin_check=True, blind=blind)
+        super().__init__(graph, model, gait, speed_m_s, clearance_m, max_step_m, shin_check=True, blind=blind,
+                         hole_check=hole_check, planned_landing=planned_landing)
         if self.legs.n != 4:
             raise LegError(f"the crawl steps four legs in sequence; {graph.name} has {self.legs.n} "
                            f"({', '.join(self.legs.names)}): use controller=terrain_trot")

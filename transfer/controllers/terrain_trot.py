@@ -17,6 +17,12 @@ triangles MuJoCo collides with, displaced by `map_error` if one is set):
 - swing clearance: a swing foot rises, on top of the trot's lift, over the highest ground
   between it and where it lands, plus `clearance_m` wherever that ground is higher than
   the ground under it.
+Two options sharpen the footholds (`planned_landing`, `hole_check`; off by default, on in
+`task.prior_planned_landing` / `task.prior_hole_check` and the controller's config keys):
+the landing is read off the gait's own plan rather than the base's speed at lift-off (the
+crawl's body moves in bursts: the speed rule lands its feet 2.4 cm short on average), and a
+gap's level floor is no foothold while a rim is within reach. `footholds` holds where each
+foot's last swing was planned to land.
 
 Uses: a scripted baseline with the map (`s2r eval controller=terrain_trot`, whose config
 turns the trot's roll/pitch levelling off: fed back on the trunk's attitude, it throws the
@@ -46,6 +52,14 @@ FOOTHOLD_MARGIN_M = 0.01
 """Level ground a foothold needs beyond the foot's radius, each side [m]."""
 FOOTHOLD_LEVEL_M = 0.006
 """The most the ground may vary under a foothold [m]."""
+HOLE_DEPTH_M = 0.02
+"""How much lower than the ground on both sides a foothold must lie to be in a hole (`hole_check`) [m]."""
+HOLE_SPAN_LEGS = 1.5
+"""How far past a foothold, in leg lengths, a hole's far rim is looked for (`hole_check`)."""
+HOLE_SAMPLES = 8
+"""Points of the ground sampled between a foothold and `HOLE_SPAN_LEGS` past it."""
+FAR_SHIFTS = (-0.15, 0.35, -0.2, 0.4, -0.25, -0.3)
+"""More landing shifts a foot tries with `hole_check`, after `FOOTHOLD_SHIFTS` [leg lengths]."""
 SHIN_SAMPLES = 4
 """Points of the ground checked under a shin (`TerrainTrotController.shin_check`)."""
 SHIN_MARGIN_M = 0.01
@@ -83,13 +97,24 @@ class TerrainTrotController(TrotController):
         blind: the map is flat (every height 0, no Sim needed): the same gait with the feet on
             level ground in the hip frame, what a robot without the map assumes (the blind
             control of a prior that reads the map; `task.gait_prior=crawl`).
+        planned_landing: where a lifting foot lands is read off the gait's own plan (its
+            hip-frame target a swing later, against the stance feet's, which carry the body
+            over the ground without slipping) instead of its stride plus the base's speed at
+            lift-off times the swing (the crawl's body moves in bursts between swings, so
+            its speed at a lift-off is not its travel over the swing).
+        hole_check: a foothold must also not lie in a hole: ground `HOLE_DEPTH_M` lower than
+            both where the foot lifts off and somewhere within `HOLE_SPAN_LEGS` past it (the
+            floor of a gap is level, and a foot that lands there leaves the others on the rim);
+            the feet also try `FAR_SHIFTS`. A drop with no far rim (a step down) is a foothold.
     """
 
     def __init__(self, graph: BodyGraph, model, gait: TrotGait | None = None, speed_m_s: float | None = None,
                  clearance_m: float | None = None, max_step_m: float | None = None, shin_check: bool = False,
-                 blind: bool = False):
+                 blind: bool = False, hole_check: bool = False, planned_landing: bool = False):
         super().__init__(graph, model, gait or TrotGait(), speed_m_s)
         self.shin_check = bool(shin_check)
+        self.hole_check = bool(hole_check)
+        self.planned_landing = bool(planned_landing)
         self.blind = bool(blind)
         self._shin = _shin_lines(graph, model, self.legs.names)
         ratio = self.legs.leg_length_m / REFERENCE_LEG_M
@@ -102,6 +127,8 @@ class TerrainTrotController(TrotController):
         self._sim = None
         self.map_error: np.ndarray | None = None
         """(n, 4) (dx, dy, dz [m], dyaw [rad]) of the map against the terrain (`map_ground`), or None: exact."""
+        self.footholds: np.ndarray | None = None
+        """(n, legs, 2) world x, y [m] where each foot's last swing was planned to land (NaN: none yet)."""
         self._shift: np.ndarray | None = None  # (n, legs) fore shift of each foot's path [m]
         self._shift_from: np.ndarray | None = None
         self._was_swing: np.ndarray | None = None
@@ -109,13 +136,15 @@ class TerrainTrotController(TrotController):
     def attach(self, sim) -> None:
         """The Sim whose boards are the map; a new episode."""
         self._sim = sim
-        self._shift = self._shift_from = self._was_swing = None
+        self._shift = self._shift_from = self._was_swing = self.footholds = None
 
     def reset(self, ids: np.ndarray) -> None:
         """Environments ids start a new episode: their feet forget their footholds."""
         if self._shift is not None and self._shift_from is not None:
             self._shift[ids] = 0.0
             self._shift_from[ids] = 0.0
+        if self.footholds is not None:
+            self.footholds[ids] = np.nan
 
     def _ground(self, x: np.ndarray, y: np.ndarray, ids: np.ndarray | None = None) -> np.ndarray:
         """Map heights [m] at world points (rows: environments, or those of ids), (rows, ...) in and out."""
@@ -133,7 +162,11 @@ class TerrainTrotController(TrotController):
                             "(s2r eval, s2r rollout), or attach(sim) first")
         targets = targets.copy()
         span = self._swing_span(stride_scale, stride_from_scale)
-        shift = self.foothold_shift(time_s, qpos, qvel, targets, span)
+        reach = None
+        if self.planned_landing:
+            def reach(rows):
+                return self._planned_reach(time_s, qpos, targets, rows, stride_scale, lift_scale, stride_from_scale)
+        shift = self.foothold_shift(time_s, qpos, qvel, targets, span, reach)
         targets[..., 0] += shift
         assert self._shift is not None
         targets[..., 2] += self.terrain_offsets(time_s, qpos, targets, self._shift - shift, span)
@@ -150,12 +183,32 @@ class TerrainTrotController(TrotController):
             return g.step_length_m
         return 0.5 * g.step_length_m * (np.asarray(stride_scale) + np.asarray(stride_from_scale))[:, None]
 
+    def _planned_reach(self, time_s, qpos, targets, rows, stride_scale, lift_scale, stride_from_scale) -> np.ndarray:
+        """(rows, legs) how far forward over the ground each foot of environments rows is a swing from
+        now [m], from the plan: its hip-frame target then less now (targets), less the same for the
+        feet in stance all that time (planted, they carry the body); a foot lifting off now lands that
+        far ahead of its target."""
+        g = self.gait
+        assert g.period_s is not None
+
+        def pick(a):
+            return None if a is None else np.broadcast_to(np.asarray(a, dtype=float), (len(qpos),))[rows]
+        now = pick(time_s)
+        later = now + (1.0 - g.duty) * g.period_s * (1.0 - 1e-6)
+        planned = self.foot_targets(later, qpos[rows], pick(stride_scale), pick(lift_scale), pick(stride_from_scale))
+        moved = planned[..., 0] - targets[rows, :, 0]
+        planted = ~(self._swing(now)[0] | self._swing(later)[0])
+        travel = np.where(planted, moved, 0.0).sum(axis=1) / np.maximum(planted.sum(axis=1), 1)
+        return moved - travel[:, None]
+
     def foothold_shift(self, time_s: np.ndarray, qpos: np.ndarray, qvel: np.ndarray, targets: np.ndarray,
-                       span: np.ndarray | float | None = None) -> np.ndarray:
+                       span: np.ndarray | float | None = None, reach=None) -> np.ndarray:
         """(nenv, legs) fore shifts [m] of the feet's paths: at each lift-off a foot picks the nearest
         landing spot whose ground is level under it (no edge within a radius and a margin), shifted
         by up to `FOOTHOLD_SHIFTS` leg lengths, blends to it over the swing and holds it through stance.
-        span: how far the swing carries the foot (`_swing_span`; None: the trot's stride)."""
+        span: how far the swing carries the foot (`_swing_span`; None: the trot's stride); reach:
+        rows -> (rows, legs), how far ahead of its target a foot of those environments lifting off now
+        lands (`_planned_reach`; None: span plus the base's speed times the swing)."""
         g = self.gait
         assert g.step_length_m is not None and g.period_s is not None
         span = g.step_length_m if span is None else span
@@ -174,9 +227,13 @@ class TerrainTrotController(TrotController):
             v = c[:, 0] * qvel[rows, self._vel_adr] + s[:, 0] * qvel[rows, self._vel_adr + 1]
             tx, ty = self._world(q, c, s, t[..., :2])
             # where the trot would land: its stride on, plus the body's travel over the swing
-            reach = span[rows] if isinstance(span, np.ndarray) else span
-            land = reach + np.maximum(v, 0.0)[:, None] * (1.0 - g.duty) * g.period_s
-            shifts = self.legs.leg_length_m * np.array(FOOTHOLD_SHIFTS)  # (C,) in order of preference
+            if reach is not None:
+                land = reach(rows)
+            else:
+                ahead = span[rows] if isinstance(span, np.ndarray) else span
+                land = ahead + np.maximum(v, 0.0)[:, None] * (1.0 - g.duty) * g.period_s
+            order = FOOTHOLD_SHIFTS + (FAR_SHIFTS if self.hole_check else ())
+            shifts = self.legs.leg_length_m * np.array(order)  # (C,) in order of preference
             r = self._radius[None, :, None, None]
             foot = np.linspace(-1.0, 1.0, 5) * (r + FOOTHOLD_MARGIN_M)  # (1, legs, 1, 5)
             along = (land[..., None, None] + shifts[None, None, :, None]) + foot  # (rows, legs, C, 5)
@@ -185,13 +242,32 @@ class TerrainTrotController(TrotController):
             level = (h.max(axis=-1) - h.min(axis=-1)) < FOOTHOLD_LEVEL_M  # (rows, legs, C)
             if self.shin_check:
                 level &= self._shin_clear(tx, ty, c, s, land[..., None] + shifts[None, None, :], h.max(axis=-1), rows)
+            if self.hole_check:  # a level foothold out of a hole first, then any level one
+                good = level & ~self._in_hole(tx, ty, c, s, land[..., None] + shifts[None, None, :], h.max(axis=-1), rows)
+                level = np.where(good.any(axis=-1, keepdims=True), good, level)
             pick = shifts[np.where(level.any(axis=-1), level.argmax(axis=-1), 0)]
             new = lift_off[rows]
+            if self.footholds is None or len(self.footholds) != n:
+                self.footholds = np.full((n, legs, 2), np.nan)
+            spot = land + pick  # along the heading from the targets
+            self.footholds[rows] = np.where(new[..., None], np.stack([tx + c * spot, ty + s * spot], axis=-1),
+                                            self.footholds[rows])
             self._shift_from[rows] = np.where(new, self._shift[rows], self._shift_from[rows])
             self._shift[rows] = np.where(new, pick, self._shift[rows])
         self._was_swing = swing
         blend = 0.5 * (1.0 - np.cos(np.pi * np.where(swing, progress, 1.0)))
         return self._shift_from + (self._shift - self._shift_from) * blend
+
+    def _in_hole(self, tx, ty, c, s, along: np.ndarray, h: np.ndarray, rows: np.ndarray) -> np.ndarray:
+        """(rows, legs, C) whether each candidate foothold (along (rows, legs, C) the heading from the
+        targets tx, ty; its ground h) lies `HOLE_DEPTH_M` below both the ground where the foot is now
+        and the highest ground within `HOLE_SPAN_LEGS` leg lengths past it."""
+        here = self._ground(tx, ty, rows)  # (rows, legs)
+        past = along[..., None] + self.legs.leg_length_m * HOLE_SPAN_LEGS * (
+            np.arange(1, HOLE_SAMPLES + 1) / HOLE_SAMPLES)  # (rows, legs, C, K)
+        rim = self._ground(tx[..., None, None] + c[..., None, None] * past,
+                           ty[..., None, None] + s[..., None, None] * past, rows).max(axis=-1)
+        return (here[..., None] - h > HOLE_DEPTH_M) & (rim - h > HOLE_DEPTH_M)
 
     def _shin_clear(self, tx, ty, c, s, along: np.ndarray, h: np.ndarray, rows: np.ndarray) -> np.ndarray:
         """(rows, legs, C) whether the ground under each candidate foothold's shin (along (rows, legs, C)

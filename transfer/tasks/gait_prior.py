@@ -111,22 +111,27 @@ class TrotPrior:
 
     @staticmethod
     def build(graph, model, gait: TrotGait | None = None, min_lift: float = 0.0, terrain: bool = False,
-              hold: bool = False, action_scale: float = 1.0, crawl: bool = False, blind: bool = False) -> TrotPrior:
+              hold: bool = False, action_scale: float = 1.0, crawl: bool = False, blind: bool = False,
+              planned_landing: bool = False, hole_check: bool = False) -> TrotPrior:
         """The trot of graph's legs (sizes scaled to them); LegError if it has none the trot can drive.
         terrain: the trot on the map (`TerrainTrotController`), which needs `attach(sim)`; crawl: the
         crawl on the map instead (`TerrainCrawlController`, four legs); blind: the crawl on level ground
         instead of the map (`TerrainCrawlController(blind=True)`); hold: the gait actions are held
         per half-cycle (`GaitHold`; the crawl's swing height per quarter, its stride read every step); action_scale: the policy's gait outputs are multiplied by it
-        before the clip to [-1, 1]."""
+        before the clip to [-1, 1]; planned_landing, hole_check: the footholds of the prior on the map
+        (`TerrainTrotController`)."""
         fraction = WALK_FRACTION
         gait = dataclasses.replace(gait or TrotGait(), heading_gain=0.0, ramp_s=0.0)
         if crawl:
             from transfer.controllers.terrain_crawl import CRAWL_WALK_FRACTION, TerrainCrawlController
 
             fraction = CRAWL_WALK_FRACTION
-            trot: TrotController = TerrainCrawlController(graph, model, gait, blind=blind)
+            trot: TrotController = TerrainCrawlController(graph, model, gait, blind=blind, hole_check=hole_check,
+                                                          planned_landing=planned_landing)
+        elif terrain:
+            trot = TerrainTrotController(graph, model, gait, hole_check=hole_check, planned_landing=planned_landing)
         else:
-            trot = (TerrainTrotController if terrain else TrotController)(graph, model, gait)
+            trot = TrotController(graph, model, gait)
         g = trot.gait
         assert g.step_length_m is not None and g.period_s is not None
         held = (GaitHold(g.period_s, slots=4, stride=False) if crawl else GaitHold(g.period_s)) if hold else None

@@ -112,6 +112,8 @@ class WalkTask:
     gait_action_scale: float = 1.0  # gait units per unit of the policy's output (1/action_clip: the whole output spans them)
     prior_level_gain: float = 1.0  # the prior's roll/pitch levelling of its foot heights (TrotGait.level_gain); 0: off
     prior_stance_scale: float = 1.0  # the prior's stance height over robot.yaml's (the crawl's: over its own 1.15); the height reward follows it
+    prior_planned_landing: bool = False  # the prior on the map picks footholds where its plan lands a foot (TerrainTrotController.planned_landing)
+    prior_hole_check: bool = False  # the prior on the map keeps its feet out of holes, a gap's floor (TerrainTrotController.hole_check)
     tracking_cycles: float = 0.0  # > 0: the tracking rewards see the base velocity averaged over this many prior cycles (VelocityWindow); 0: the instantaneous
     rewards: WalkRewards = field(default_factory=WalkRewards)
 
@@ -199,7 +201,8 @@ class WalkTask:
                 gait = TrotGait(level_gain=self.prior_level_gain, stance_scale=self.prior_stance_scale)
             return TrotPrior.build(graph, model, gait, min_lift=self.min_lift, terrain=self.gait_prior != "trot",
                                    hold=self.gait_hold, action_scale=self.gait_action_scale,
-                                   crawl=self.gait_prior in CRAWL_PRIORS, blind=self.gait_prior == "crawl")
+                                   crawl=self.gait_prior in CRAWL_PRIORS, blind=self.gait_prior == "crawl",
+                                   planned_landing=self.prior_planned_landing, hole_check=self.prior_hole_check)
         except LegError as err:
             raise UserError(f"task.gait_prior=trot: {err}; or train with task.gait_prior=none") from None
         except UserError as err:
