@@ -244,7 +244,7 @@ def test_the_planned_landing_puts_the_feet_where_the_footholds_were_chosen(robot
         xpos = sim.batch.bind("geom_xpos")
         miss, was = [], [None]
 
-        def touchdowns(k, crawl=crawl, feet=feet, xpos=xpos, miss=miss, was=was):
+        def touchdowns(k, sim=sim, crawl=crawl, feet=feet, xpos=xpos, miss=miss, was=was):
             swing = crawl._swing(sim.time)[0]
             if was[0] is not None and crawl.footholds is not None:
                 for e, leg in zip(*np.nonzero(was[0] & ~swing)):
