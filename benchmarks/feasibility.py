@@ -57,17 +57,19 @@ class HeldGait:
         return self.trot(time_s, qpos, qvel, stride_scale=self.stride, lift_scale=self.lift)
 
 
-def trot_for(variant, model, stance_scale: float, period_s: float, controller: str = "terrain_trot"):
-    """The controller of configs/controller/<controller>.yaml at a stance height and period."""
+def trot_for(variant, model, stance_scale: float, period_s: float, controller: str = "terrain_trot",
+             extra: tuple[str, ...] = ()):
+    """The controller of configs/controller/<controller>.yaml at a stance height and period; extra: more
+    overrides of it (`controller.hole_check=true`)."""
     overrides = [f"controller={controller}", f"controller.gait.period_s={period_s}",
-                 f"controller.gait.stance_scale={stance_scale}"]
+                 f"controller.gait.stance_scale={stance_scale}", *extra]
     with initialize_config_dir(config_dir=str(CONFIGS), version_base=None):
         node = compose("eval", overrides=overrides).controller
     return Method.from_controller_config(node).make_controller(variant, model)
 
 
 def run_candidates(target: Target, member, variant, cands: list[dict], seed: int, nthread: int | None,
-                   controller: str = "terrain_trot") -> list[dict]:
+                   controller: str = "terrain_trot", extra: tuple[str, ...] = ()) -> list[dict]:
     """One episode per candidate (dicts of stance_scale, period_s, lift_cm, stride), grouped by stance and period."""
     out: list[dict] = [{} for _ in cands]
     goal = member.success_distance(target.success_distance_m)
@@ -79,7 +81,7 @@ def run_candidates(target: Target, member, variant, cands: list[dict], seed: int
         n = len(ids)
         sim = Sim(variant, n, terrain=[member.terrain] * n, models=[model] * n, seed=seed, nthread=nthread,
                   reset_hooks=[perturb_initial_state(target.perturbation)])
-        trot = trot_for(variant, sim.model, stance, period, controller)
+        trot = trot_for(variant, sim.model, stance, period, controller, extra)
         g = trot.gait
         top_cm = 100.0 * TrotPrior(trot, 0.0).max_lift_factor * g.step_height_m  # the policy's ceiling
         lift_cm = np.array([min(cands[i]["lift_cm"], top_cm) for i in ids])
@@ -94,15 +96,16 @@ def run_candidates(target: Target, member, variant, cands: list[dict], seed: int
 
 
 def search_member(target: Target, member, variant, grid: list[dict], confirm: int, episodes: int,
-                  seed: int, nthread: int | None = None, controller: str = "terrain_trot") -> dict:
+                  seed: int, nthread: int | None = None, controller: str = "terrain_trot",
+                  extra: tuple[str, ...] = ()) -> dict:
     """Stage 1 over the grid, stage 2 on its best; the member's summary."""
     t0 = time.time()
-    first = run_candidates(target, member, variant, grid, seed, nthread, controller)
+    first = run_candidates(target, member, variant, grid, seed, nthread, controller, extra)
     ranked = sorted(first, key=lambda r: (r["crossed"], np.nan_to_num(r["distance_m"], nan=-1.0)), reverse=True)
     best = []
     for k, cand in enumerate(ranked[:confirm]):
         keys = {key: cand[key] for key in ("stance_scale", "period_s", "lift_cm", "stride")}
-        rows = run_candidates(target, member, variant, [keys] * episodes, seed + 1 + k, nthread, controller)
+        rows = run_candidates(target, member, variant, [keys] * episodes, seed + 1 + k, nthread, controller, extra)
         wins = sum(r["crossed"] for r in rows)
         lo, hi = wilson_interval(wins, episodes)
         best.append({**keys, "success": wins / episodes, "ci": [lo, hi], "crossed": wins, "episodes": episodes,
@@ -122,6 +125,8 @@ def main() -> None:
     ap.add_argument("--members", nargs="*", default=None, help="members to search (default: all)")
     ap.add_argument("--controller", default="terrain_trot", choices=["terrain_trot", "terrain_crawl"],
                     help="the motion family: the trot on the map, or the crawl on the map")
+    ap.add_argument("--override", nargs="*", default=[],
+                    help="more controller overrides, e.g. controller.planned_landing=true controller.hole_check=true")
     ap.add_argument("--lifts-cm", nargs="+", type=float, default=[2.5, 4.0, 5.5, 7.0, 8.5])
     ap.add_argument("--strides", nargs="+", type=float, default=[0.5, 1.0, 1.5, 2.0])
     ap.add_argument("--stance-scales", nargs="+", type=float, default=[1.0, 1.09])
@@ -149,7 +154,7 @@ def main() -> None:
         member = members[name]
         try:
             r = search_member(target, member, member.robot_variant(graph), grid, a.confirm, a.episodes, a.seed,
-                              a.nthread, a.controller)
+                              a.nthread, a.controller, tuple(a.override))
         except UserError as err:
             raise SystemExit(f"feasibility: {err}") from None
         results.append(r)

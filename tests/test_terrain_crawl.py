@@ -268,3 +268,18 @@ def test_the_task_hands_its_foothold_options_to_the_prior_on_the_map(robot, prio
         trot = WalkTask(gait_prior=prior, prior_planned_landing=on, prior_hole_check=on).prior(graph, model).trot
         assert isinstance(trot, TerrainTrotController)
         assert trot.planned_landing == on and trot.hole_check == on
+
+
+@pytest.mark.parametrize("prior", ["terrain_crawl", "trot"])
+def test_the_task_scales_the_priors_cycle_and_swing(robot, prior):
+    from robots.errors import UserError
+    from transfer.tasks.walk import WalkTask
+
+    graph, model = robot
+    own = WalkTask(gait_prior=prior).prior(graph, model).trot.gait
+    gait = WalkTask(gait_prior=prior, prior_period_scale=0.8, prior_lift_scale=1.5).prior(graph, model).trot.gait
+    assert gait.period_s == pytest.approx(0.8 * own.period_s)
+    assert gait.step_height_m == pytest.approx(1.5 * own.step_height_m)
+    assert gait.step_length_m == own.step_length_m and gait.stance_height_m == own.stance_height_m
+    with pytest.raises(UserError, match="prior_period_scale"):
+        WalkTask(gait_prior=prior, prior_period_scale=0.0)

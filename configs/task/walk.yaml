@@ -21,6 +21,8 @@ gait_hold: false                # with gait_actions: read them once per half-cyc
 gait_action_scale: 1.0          # with gait_actions: gait units per unit of the policy's output, clipped to [-1, 1] after (1/action_clip: the whole output spans them)
 prior_level_gain: 1.0           # the prior's roll/pitch levelling of its foot heights; 0: off (an actuator delay destabilizes it)
 prior_stance_scale: 1.0         # the prior's stance height over robot.yaml's pose (LittleDog 1.09: the trunk 1.1 cm higher); the height reward follows it
+prior_period_scale: 1.0         # the prior's cycle time over its own (the crawl's 1 s, the trot's 0.3 s, each x sqrt(leg / 15 cm))
+prior_lift_scale: 1.0           # the prior's swing height over its own (the crawl's 4 cm, the trot's 2.5 cm, each x leg / 15 cm)
 prior_planned_landing: false    # the prior on the map (terrain_trot, terrain_crawl) picks each foothold where its own plan lands the foot, not where its stride plus the base's speed at lift-off would
 prior_hole_check: false         # the prior on the map keeps its feet off a hole's level floor (a gap) when a rim is within its footholds' reach
 tracking_cycles: 0.0            # > 0: the tracking rewards see the base velocity averaged over this many gait-prior cycles (a crawl's body stops within each); 0: the instantaneous

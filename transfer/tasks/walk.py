@@ -112,6 +112,8 @@ class WalkTask:
     gait_action_scale: float = 1.0  # gait units per unit of the policy's output (1/action_clip: the whole output spans them)
     prior_level_gain: float = 1.0  # the prior's roll/pitch levelling of its foot heights (TrotGait.level_gain); 0: off
     prior_stance_scale: float = 1.0  # the prior's stance height over robot.yaml's (the crawl's: over its own 1.15); the height reward follows it
+    prior_period_scale: float = 1.0  # the prior's cycle time over its own (the crawl's 1 s, the trot's 0.3 s; both × sqrt(leg / 15 cm))
+    prior_lift_scale: float = 1.0  # the prior's swing height over its own (the crawl's 4 cm, the trot's 2.5 cm; × leg / 15 cm)
     prior_planned_landing: bool = False  # the prior on the map picks footholds where its plan lands a foot (TerrainTrotController.planned_landing)
     prior_hole_check: bool = False  # the prior on the map keeps its feet out of holes, a gap's floor (TerrainTrotController.hole_check)
     tracking_cycles: float = 0.0  # > 0: the tracking rewards see the base velocity averaged over this many prior cycles (VelocityWindow); 0: the instantaneous
@@ -156,6 +158,11 @@ class WalkTask:
             from robots.errors import UserError
 
             raise UserError(f"task.prior_stance_scale={self.prior_stance_scale:g} must be > 0 (1: robot.yaml's stance)")
+        for key in ("prior_period_scale", "prior_lift_scale"):
+            if getattr(self, key) <= 0:
+                from robots.errors import UserError
+
+                raise UserError(f"task.{key}={getattr(self, key):g} must be > 0 (1: the prior's own)")
 
     def num_actions(self, nu: int) -> int:
         """Actions of the policy for nu actuators: a set-point offset each, and the gait's two."""
@@ -199,6 +206,13 @@ class WalkTask:
                                            stance_scale=crawl.stance_scale * self.prior_stance_scale)
             else:
                 gait = TrotGait(level_gain=self.prior_level_gain, stance_scale=self.prior_stance_scale)
+            if self.prior_period_scale != 1.0 or self.prior_lift_scale != 1.0:
+                from robots.legs import Legs
+
+                gait = gait.scaled(Legs.from_model(graph, model).leg_length_m)
+                assert gait.period_s is not None and gait.step_height_m is not None
+                gait = dataclasses.replace(gait, period_s=gait.period_s * self.prior_period_scale,
+                                           step_height_m=gait.step_height_m * self.prior_lift_scale)
             return TrotPrior.build(graph, model, gait, min_lift=self.min_lift, terrain=self.gait_prior != "trot",
                                    hold=self.gait_hold, action_scale=self.gait_action_scale,
                                    crawl=self.gait_prior in CRAWL_PRIORS, blind=self.gait_prior == "crawl",
