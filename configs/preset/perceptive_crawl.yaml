@@ -7,7 +7,11 @@
 # (docs/results.md);
 #   s2r train -m preset=perceptive_crawl seed=0,1,2 max_iterations=925 time_budget_s=5400
 # The blind control is the same run with task.height_scan=false task.gait_prior=crawl (the
-# same crawl on level ground: the crawl on the map reads the map itself).
+# same crawl on level ground: the crawl on the map reads the map itself). On the faster crawl
+# of controller=terrain_crawl_fast: task.prior_planned_landing=true task.prior_hole_check=true
+# task.prior_period_scale=0.8 task.prior_lift_scale=1.5 task.prior_stance_scale=0.9478 (seed 0:
+# 39 %, 80 % of the 6.4 cm boards; below its scripted prior's 45 %: the policy shortens and lowers
+# the steps that cross the gaps).
 defaults:
   - /preset/perceptive
 
