@@ -52,6 +52,32 @@ def test_min_lift_is_the_lowest_swing_and_a_bad_value_is_one_line():
         WalkTask(gait_actions=True, min_lift=1.5)
 
 
+def test_min_stride_is_the_shortest_stride_and_a_bad_value_is_one_line():
+    graph = load_robot("littledog")
+    model = graph.compile()
+    a = np.array([[0.0, -1.0], [0.0, -0.5], [0.0, 0.0], [0.0, 1.0]])
+    for floor in (0.0, 0.5, 1.0):
+        _, stride = WalkTask(gait_actions=True, min_stride=floor).prior(graph, model).gait(a)
+        np.testing.assert_allclose(stride, [floor, 0.5 * (1.0 + floor), 1.0, 2.0])
+    with pytest.raises(UserError, match="task.min_stride=-0.1 must be in"):
+        WalkTask(gait_actions=True, min_stride=-0.1)
+
+
+def test_prior_speed_scale_strides_for_the_scaled_command_and_a_bad_value_is_one_line():
+    graph = load_robot("littledog")
+    model = graph.compile()
+    fast = WalkTask(gait_prior="crawl", prior_speed_scale=1.2).prior(graph, model)
+    plain = WalkTask(gait_prior="crawl").prior(graph, model)
+    qpos = np.tile(model.qpos0, (3, 1))
+    time_s = np.array([0.3, 0.55, 0.8])
+    command = np.array([[0.05, 0.0], [0.10, 0.0], [0.12, 0.0]])
+    np.testing.assert_allclose(fast.ctrl(time_s, qpos, command),
+                               plain.ctrl(time_s, qpos, command * [[1.2, 1.0]]), atol=1e-12)
+    assert not np.allclose(fast.ctrl(time_s, qpos, command), plain.ctrl(time_s, qpos, command))
+    with pytest.raises(UserError, match="task.prior_speed_scale=0 must be > 0"):
+        WalkTask(prior_speed_scale=0.0)
+
+
 def test_gait_action_scale_stretches_the_output_and_a_bad_value_is_one_line():
     graph = load_robot("littledog")
     model = graph.compile()

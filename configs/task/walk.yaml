@@ -17,6 +17,7 @@ heading_gain: 1.0               # the yaw command is a heading [rad], steered at
 command_heading_rad: [-0.5, 0.5]  # target headings, world frame (0: +x, along the boards)
 gait_actions: false             # true: two more actions set the trot prior's swing height and stride
 min_lift: 0.0                   # with gait_actions: the lowest swing, a fraction of the prior's (1: never below it)
+min_stride: 0.0                 # with gait_actions: the shortest stride, a fraction of the prior's (1: never shorter)
 gait_hold: false                # with gait_actions: read them once per half-cycle, at a pair's lift-off, and hold them through its swing (the crawl: its swing height once per quarter)
 gait_action_scale: 1.0          # with gait_actions: gait units per unit of the policy's output, clipped to [-1, 1] after (1/action_clip: the whole output spans them)
 prior_level_gain: 1.0           # the prior's roll/pitch levelling of its foot heights; 0: off (an actuator delay destabilizes it)
@@ -25,6 +26,7 @@ prior_period_scale: 1.0         # the prior's cycle time over its own (the crawl
 prior_lift_scale: 1.0           # the prior's swing height over its own (the crawl's 4 cm, the trot's 2.5 cm, each x leg / 15 cm)
 prior_planned_landing: false    # the prior on the map (terrain_trot, terrain_crawl) picks each foothold where its own plan lands the foot, not where its stride plus the base's speed at lift-off would
 prior_hole_check: false         # the prior on the map keeps its feet off a hole's level floor (a gap) when a rim is within its footholds' reach
+prior_speed_scale: 1.0          # the prior strides for the commanded speed times this (1: the command's)
 tracking_cycles: 0.0            # > 0: the tracking rewards see the base velocity averaged over this many gait-prior cycles (a crawl's body stops within each); 0: the instantaneous
 height_scan: false              # true: the policy sees the terrain around the base (transfer/height_scan.py, 17 x 11 points)
 rewards:

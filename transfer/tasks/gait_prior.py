@@ -23,7 +23,10 @@ actions in [-1, 1] after clipping, mapped linearly from the prior's own size at 
 `MAX_LIFT` of the leg's reach above the stance foot and 0-2 strides), as PMTG's policy
 modulates its generator. Below 0 the lift falls to `min_lift` of the prior's (0: a shuffle;
 1: the prior's lift is the lowest, so that a policy cannot learn to drag its feet, as the
-perceptive and blind LittleDog policies did with 0: 0-0.7 cm swings, docs/results.md).
+perceptive and blind LittleDog policies did with 0: 0-0.7 cm swings, docs/results.md), and
+the stride to `min_stride` of the prior's (0: none; 1: never shorter than the prior's, whose
+stride crosses a gap the policy's shortened steps fall into). `speed_scale`
+(`task.prior_speed_scale`) makes the prior stride for the commanded speed times it.
 With `hold=True` (`task.gait_hold`) the gait actions are read once per half-cycle, when a
 diagonal pair lifts off, and held through that swing (`GaitHold`): an exploring policy's
 per-step noise then makes one coherent swing height and stride per step of the gait rather
@@ -106,20 +109,24 @@ class TrotPrior:
     trot: TrotController
     nominal_speed_m_s: float  # the speed the unscaled stride gives (measured: the trot 0.65 of no-slip, the crawl 0.98)
     min_lift: float = 0.0  # the lift factor at gait action -1 (1: never below the prior's swing)
+    min_stride: float = 0.0  # the stride factor at gait action -1 (1: never shorter than the prior's)
+    speed_scale: float = 1.0  # the prior strides for the commanded speed times this (1: the command's)
     hold: GaitHold | None = None  # the gait actions held per half-cycle (the crawl's swing per quarter: `GaitHold`), or read every step
     action_scale: float = 1.0  # gait units per unit of the policy's output, before the clip to [-1, 1]
 
     @staticmethod
     def build(graph, model, gait: TrotGait | None = None, min_lift: float = 0.0, terrain: bool = False,
               hold: bool = False, action_scale: float = 1.0, crawl: bool = False, blind: bool = False,
-              planned_landing: bool = False, hole_check: bool = False) -> TrotPrior:
+              planned_landing: bool = False, hole_check: bool = False, min_stride: float = 0.0,
+              speed_scale: float = 1.0) -> TrotPrior:
         """The trot of graph's legs (sizes scaled to them); LegError if it has none the trot can drive.
         terrain: the trot on the map (`TerrainTrotController`), which needs `attach(sim)`; crawl: the
         crawl on the map instead (`TerrainCrawlController`, four legs); blind: the crawl on level ground
         instead of the map (`TerrainCrawlController(blind=True)`); hold: the gait actions are held
         per half-cycle (`GaitHold`; the crawl's swing height per quarter, its stride read every step); action_scale: the policy's gait outputs are multiplied by it
         before the clip to [-1, 1]; planned_landing, hole_check: the footholds of the prior on the map
-        (`TerrainTrotController`)."""
+        (`TerrainTrotController`); min_stride: the stride factor at gait action -1; speed_scale: the
+        prior strides for the commanded speed times it."""
         fraction = WALK_FRACTION
         gait = dataclasses.replace(gait or TrotGait(), heading_gain=0.0, ramp_s=0.0)
         if crawl:
@@ -135,14 +142,15 @@ class TrotPrior:
         g = trot.gait
         assert g.step_length_m is not None and g.period_s is not None
         held = (GaitHold(g.period_s, slots=4, stride=False) if crawl else GaitHold(g.period_s)) if hold else None
-        return TrotPrior(trot, fraction * g.step_length_m / (g.duty * g.period_s), min_lift, held, action_scale)
+        return TrotPrior(trot, fraction * g.step_length_m / (g.duty * g.period_s), min_lift=min_lift,
+                         min_stride=min_stride, speed_scale=speed_scale, hold=held, action_scale=action_scale)
 
     def ctrl(self, time_s: np.ndarray, qpos: np.ndarray, command: np.ndarray,
              gait: np.ndarray | None = None, qvel: np.ndarray | None = None) -> np.ndarray:
         """Set-points of the trot at the commanded speed; gait (n, 2) actions modulate lift and stride
         (held per half-cycle, the crawl's swing per quarter, with `hold`); qvel (n, nv): the terrain trot's footholds lead the body's
         travel (the trot's feedback is off)."""
-        scale = np.clip(command[:, 0] / self.nominal_speed_m_s, 0.0, 2.0)
+        scale = np.clip(self.speed_scale * command[:, 0] / self.nominal_speed_m_s, 0.0, 2.0)
         lift, before = None, None
         if gait is not None:
             lift, stride = self.gait(gait)
@@ -186,12 +194,13 @@ class TrotPrior:
 
         0 keeps the prior's gait; +1 lifts the swing foot to `MAX_LIFT` of the room between
         the stance foot and the hip (LittleDog: 2.5 -> 8.0 cm) and doubles the stride, -1
-        lifts `min_lift` of the prior's swing (0: a shuffle) with no stride.
+        lifts `min_lift` of the prior's swing (0: a shuffle) with `min_stride` of its stride (0: none).
         """
         a = np.clip(self.action_scale * np.asarray(actions), -1.0, 1.0)
         top = self.max_lift_factor
         lift = np.where(a[:, 0] >= 0, 1.0 + a[:, 0] * (top - 1.0), 1.0 + a[:, 0] * (1.0 - self.min_lift))
-        return lift, 1.0 + a[:, 1]
+        stride = np.where(a[:, 1] >= 0, 1.0 + a[:, 1], 1.0 + a[:, 1] * (1.0 - self.min_stride))
+        return lift, stride
 
     def asked(self, actions: np.ndarray) -> np.ndarray:
         """(n, 2) what gait actions (n, 2) ask for: the swing height [m] and the stride factor (0-2, 1: the prior's)."""

@@ -108,6 +108,7 @@ class WalkTask:
     height_scan: bool = False  # the policy also sees the terrain around the base (transfer.height_scan)
     gait_actions: bool = False  # two more actions set the trot prior's swing height and stride (gait_prior)
     min_lift: float = 0.0  # the lowest swing the gait actions ask for, as a fraction of the prior's (1: never below it)
+    min_stride: float = 0.0  # the shortest stride the gait actions ask for, as a fraction of the prior's (1: never shorter)
     gait_hold: bool = False  # the gait actions are read at each half-cycle's lift-off and held through it (GaitHold; the crawl: the swing per quarter)
     gait_action_scale: float = 1.0  # gait units per unit of the policy's output (1/action_clip: the whole output spans them)
     prior_level_gain: float = 1.0  # the prior's roll/pitch levelling of its foot heights (TrotGait.level_gain); 0: off
@@ -116,6 +117,7 @@ class WalkTask:
     prior_lift_scale: float = 1.0  # the prior's swing height over its own (the crawl's 4 cm, the trot's 2.5 cm; × leg / 15 cm)
     prior_planned_landing: bool = False  # the prior on the map picks footholds where its plan lands a foot (TerrainTrotController.planned_landing)
     prior_hole_check: bool = False  # the prior on the map keeps its feet out of holes, a gap's floor (TerrainTrotController.hole_check)
+    prior_speed_scale: float = 1.0  # the prior strides for the commanded speed times this (1: the command's)
     tracking_cycles: float = 0.0  # > 0: the tracking rewards see the base velocity averaged over this many prior cycles (VelocityWindow); 0: the instantaneous
     rewards: WalkRewards = field(default_factory=WalkRewards)
 
@@ -145,6 +147,10 @@ class WalkTask:
             from robots.errors import UserError
 
             raise UserError(f"task.min_lift={self.min_lift:g} must be in [0, 1] (a fraction of the prior's swing height)")
+        if not 0.0 <= self.min_stride <= 1.0:
+            from robots.errors import UserError
+
+            raise UserError(f"task.min_stride={self.min_stride:g} must be in [0, 1] (a fraction of the prior's stride)")
         if self.gait_action_scale <= 0:
             from robots.errors import UserError
 
@@ -158,7 +164,7 @@ class WalkTask:
             from robots.errors import UserError
 
             raise UserError(f"task.prior_stance_scale={self.prior_stance_scale:g} must be > 0 (1: robot.yaml's stance)")
-        for key in ("prior_period_scale", "prior_lift_scale"):
+        for key in ("prior_period_scale", "prior_lift_scale", "prior_speed_scale"):
             if getattr(self, key) <= 0:
                 from robots.errors import UserError
 
@@ -216,7 +222,8 @@ class WalkTask:
             return TrotPrior.build(graph, model, gait, min_lift=self.min_lift, terrain=self.gait_prior != "trot",
                                    hold=self.gait_hold, action_scale=self.gait_action_scale,
                                    crawl=self.gait_prior in CRAWL_PRIORS, blind=self.gait_prior == "crawl",
-                                   planned_landing=self.prior_planned_landing, hole_check=self.prior_hole_check)
+                                   planned_landing=self.prior_planned_landing, hole_check=self.prior_hole_check,
+                                   min_stride=self.min_stride, speed_scale=self.prior_speed_scale)
         except LegError as err:
             raise UserError(f"task.gait_prior=trot: {err}; or train with task.gait_prior=none") from None
         except UserError as err:
