@@ -157,6 +157,22 @@ def test_the_crawl_preset_is_the_perceptive_preset_on_the_crawl_with_smaller_joi
     assert OmegaConf.to_container(crawl) == OmegaConf.to_container(spelled)
 
 
+def test_the_fast_crawl_preset_is_the_crawl_preset_on_the_faster_crawl_with_gait_floors():
+    from hydra import compose, initialize_config_dir
+    from omegaconf import OmegaConf
+
+    from transfer.apps.common import CONFIG_DIR
+
+    with initialize_config_dir(config_dir=str(CONFIG_DIR), version_base=None):
+        fast = compose("train", overrides=["preset=perceptive_crawl_fast", "seed=3"])
+        spelled = compose("train", overrides=[
+            "preset=perceptive_crawl", "task.prior_planned_landing=true", "task.prior_hole_check=true",
+            "task.prior_period_scale=0.8", "task.prior_lift_scale=1.5", "task.prior_stance_scale=0.9478",
+            "task.min_lift=1.0", "task.min_stride=1.0", "task.prior_speed_scale=1.2", "seed=3"])
+    assert fast.task.min_stride == 1.0 and fast.task.prior_speed_scale == 1.2
+    assert OmegaConf.to_container(fast) == OmegaConf.to_container(spelled)
+
+
 def test_a_target_says_how_wrong_each_members_map_is_and_eval_hands_it_to_the_policy():
     from transfer.evaluate import evaluate
     from transfer.targets import Target

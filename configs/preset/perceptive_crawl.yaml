@@ -11,7 +11,7 @@
 # of controller=terrain_crawl_fast: task.prior_planned_landing=true task.prior_hole_check=true
 # task.prior_period_scale=0.8 task.prior_lift_scale=1.5 task.prior_stance_scale=0.9478 (seed 0:
 # 39 %, 80 % of the 6.4 cm boards; below its scripted prior's 45 %: the policy shortens and lowers
-# the steps that cross the gaps).
+# the steps that cross the gaps); preset=perceptive_crawl_fast adds the gait floors to it.
 defaults:
   - /preset/perceptive
 
