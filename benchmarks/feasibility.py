@@ -87,7 +87,7 @@ def run_candidates(target: Target, member, variant, cands: list[dict], seed: int
         lift_cm = np.array([min(cands[i]["lift_cm"], top_cm) for i in ids])
         stride = np.array([cands[i]["stride"] for i in ids])
         ep = run_episode(sim, HeldGait(trot, lift_cm / 100.0 / g.step_height_m, stride), target.duration_s)
-        m = summarize(ep, sim.ground_height(ep.base_pos[..., 0], ep.base_pos[..., 1]), goal)
+        m = summarize(ep, goal)
         for j, i in enumerate(ids):
             out[i] = {**cands[i], "lift_cm": float(lift_cm[j]), "crossed": bool(m["crossed"][j]),
                       "fell": bool(m["fell"][j]), "distance_m": float(m["distance_m"][j]),

@@ -107,7 +107,7 @@ def main() -> None:
     for second in sorted(by_second):
         print(f"  {second:3d} s  {by_second[second]}")
     goal = member.success_distance(target.success_distance_m)
-    m = summarize(ep, sim.ground_height(ep.base_pos[..., 0], ep.base_pos[..., 1]), goal)  # as s2r eval scores it
+    m = summarize(ep, goal)  # as s2r eval scores it
     print(f"walked {m['distance_m'][0]:.2f} of {goal:.2f} m, {'crossed' if m['crossed'][0] else 'not crossed'}"
           f"{', fell' if m['fell'][0] else ''}")
 

@@ -208,8 +208,10 @@ class LocomotionEnv(VecEnv):
         self.env_steps += self.num_envs
         ground = self._base_ground()
         p = proprio(self.layout, self.sim.qpos, self.sim.qvel, ground)
-        touchdown_air = self._update_feet(ground)
-        fell = fallen(p.height, -p.gravity[:, 2], self.sim.diverged, self.graph.meta.fall_height)
+        feet_ground = self._foot_heights() if self.has_terrain else None
+        touchdown_air = self._update_feet(feet_ground)
+        fell = fallen(self._support_height(p.height, feet_ground), -p.gravity[:, 2], self.sim.diverged,
+                      self.graph.meta.fall_height)
         tracked = None
         if self._velocity_window is not None:
             tracked = self._velocity_window.push(np.stack([p.lin_vel[:, 0], p.lin_vel[:, 1], p.ang_vel[:, 2]], axis=1))
@@ -362,11 +364,19 @@ class LocomotionEnv(VecEnv):
         xy = self._geom_xpos[:, self.layout.foot_geoms, :2]
         return self.sim.ground_height(xy[..., 0].T, xy[..., 1].T).T
 
-    def _update_feet(self, base_ground: np.ndarray) -> np.ndarray:
+    def _support_height(self, base_height: np.ndarray, feet_ground: np.ndarray | None) -> np.ndarray:
+        """(n,) the base's height over the ground under its feet (`transfer.episodes.support_ground`),
+        which the fall rule reads; base_height (over the ground under the base) without feet or boards."""
+        if feet_ground is None or not len(self.layout.foot_geoms):
+            return base_height
+        return self.sim.qpos[:, self.layout.base_qpos + 2] - feet_ground.mean(axis=1)
+
+    def _update_feet(self, feet_ground: np.ndarray | None) -> np.ndarray:
         """Advance air times; return (n, feet) air time [s] at touchdowns, else 0. With a
-        foot_clearance reward, also each foot's clearance and horizontal speed."""
+        foot_clearance reward, also each foot's clearance and horizontal speed. feet_ground:
+        (n, feet) the ground under each foot, None on flat ground."""
         z = self._geom_xpos[:, self.layout.foot_geoms, 2]
-        ground = self._foot_heights() if self.has_terrain else 0.0
+        ground = 0.0 if feet_ground is None else feet_ground
         clearance = z - ground - self.layout.foot_radius[None]
         if self.task.rewards.foot_clearance:  # only its reward needs the feet's speed
             xy = self._geom_xpos[:, self.layout.foot_geoms, :2]

@@ -4,8 +4,11 @@
     summary = summarize(log)        # per-env speed_cm_s, distance_m, fell, time_to_fall_s
 
 The base is the robot's base body (robot.yaml `base_body`, else the first body). A fall
-is the base dropping below `fall_height_m` above the ground (default half the nominal
-base height), tilting more than 60° (up-vector z below 0.5), or the simulation
+is the base dropping below `fall_height_m` above the ground it stands on (default half the
+nominal base height; the ground is the mean height of the board under the feet, robot.yaml
+`feet`, so that a base passing upright over a barrier or a log narrower than the robot is
+not a fall: the ground right under the base would be the obstacle's top), tilting more
+than 60° (up-vector z below 0.5), or the simulation
 diverging (MuJoCo resets it, so its later samples mean nothing); the first fall ends that
 environment's episode (its later samples are ignored). Speed is forward (+x) distance
 over the time until the fall, or the whole duration. A diverged episode counts as a
@@ -37,6 +40,7 @@ class EpisodeLog:
     energy_j: np.ndarray
     fall_height_m: float
     diverged: np.ndarray  # (T, n): MuJoCo reset the simulation in that step (counts as a fall)
+    ground_z: np.ndarray | None = None  # (T, n): the ground the base stands on (`support_ground`); None: z = 0
 
 
 UPRIGHT_MIN_Z = 0.5
@@ -46,6 +50,21 @@ UPRIGHT_MIN_Z = 0.5
 def fallen(height: np.ndarray, up_z: np.ndarray, diverged: np.ndarray, fall_height_m: float) -> np.ndarray:
     """The one fall rule (module docstring): base below the fall height, tilted past 60°, or diverged."""
     return (height < fall_height_m) | (up_z < UPRIGHT_MIN_Z) | diverged
+
+
+def support_ground(sim: Sim, feet_xy: np.ndarray) -> np.ndarray:
+    """(..., n) the ground the base stands on: the mean board height under feet at feet_xy
+    (..., n, feet, 2) [m], the reference of the fall height."""
+    feet_xy = np.asarray(feet_xy, float)
+    x, y = np.moveaxis(feet_xy[..., 0], -1, 0), np.moveaxis(feet_xy[..., 1], -1, 0)  # (feet, ..., n)
+    return sim.ground_height(x, y).mean(axis=0)
+
+
+def feet_xy(sim: Sim, geom_xpos: np.ndarray, base_xy: np.ndarray) -> np.ndarray:
+    """(n, feet, 2) the feet's xy (robot.yaml `feet`) from geom_xpos (n, ngeom, 3); a robot without
+    feet stands on the ground under its base (base_xy (n, 2))."""
+    feet = [sim.model.geom(f).id for f in sim.graph.meta.feet]
+    return geom_xpos[:, feet, :2] if feet else np.asarray(base_xy)[:, None, :]
 
 
 def run_episode(sim: Sim, controller: Controller, duration_s: float,
@@ -65,12 +84,14 @@ def run_episode(sim: Sim, controller: Controller, duration_s: float,
     body = sim.model.body(base).id
     xpos, xmat = sim.batch.bind("xpos"), sim.batch.bind("xmat")
     force, vel = sim.batch.bind("actuator_force"), sim.batch.bind("actuator_velocity")
+    geom_xpos = sim.batch.bind("geom_xpos")
     nsteps = int(round(duration_s / sim.dt))
     t = np.zeros(nsteps)
     pos = np.zeros((nsteps, sim.num_envs, 3))
     up = np.zeros((nsteps, sim.num_envs))
     energy = np.zeros((nsteps, sim.num_envs))
     diverged = np.zeros((nsteps, sim.num_envs), bool)
+    ground = np.zeros((nsteps, sim.num_envs))
     for k in range(nsteps):
         if before_step is not None:
             before_step(k)
@@ -81,9 +102,10 @@ def run_episode(sim: Sim, controller: Controller, duration_s: float,
         diverged[k] = sim.diverged
         pos[k] = xpos[:, body]
         up[k] = xmat[:, body, 8]
+        ground[k] = support_ground(sim, feet_xy(sim, geom_xpos, pos[k, :, :2]))
         # mechanical work of the actuators over the control step [J]
         energy[k] = np.abs(force * vel).sum(axis=1) * sim.dt
-    return EpisodeLog(t, pos, up, energy, sim.graph.meta.fall_height, diverged)
+    return EpisodeLog(t, pos, up, energy, sim.graph.meta.fall_height, diverged, ground)
 
 
 def measured_mean(values: np.ndarray) -> float:
@@ -93,15 +115,13 @@ def measured_mean(values: np.ndarray) -> float:
     return float(values[ok].mean()) if ok.any() else float("nan")
 
 
-def summarize(
-    ep: EpisodeLog, ground_z: np.ndarray | None = None, goal_distance_m: float | None = None
-) -> dict[str, np.ndarray]:
-    """Per-environment metrics; ground_z (T, n) is the ground height under the base.
+def summarize(ep: EpisodeLog, goal_distance_m: float | None = None) -> dict[str, np.ndarray]:
+    """Per-environment metrics; the base's height is over the log's `ground_z` (the ground under the feet).
 
     With goal_distance_m, an episode ends when the base has made that much forward
     progress (`crossed`); a fall after that does not count.
     """
-    height = ep.base_pos[..., 2] - (0.0 if ground_z is None else ground_z)
+    height = ep.base_pos[..., 2] - (0.0 if ep.ground_z is None else ep.ground_z)
     fell_at = fallen(height, ep.up_z, ep.diverged, ep.fall_height_m)
     progress = ep.base_pos[..., 0] - ep.base_pos[:1, :, 0]
     goal = np.zeros_like(fell_at) if goal_distance_m is None else progress >= goal_distance_m

@@ -72,14 +72,13 @@ def evaluate(
         ep = run_episode(sim, controller, target.duration_s)
         swing = getattr(controller, "mean_swing_height_m", None)  # a policy with gait actions
         stride = getattr(controller, "mean_stride_factor", None)
-        ground = sim.ground_height(ep.base_pos[..., 0], ep.base_pos[..., 1])
         for j, k in enumerate(ks):
             member = target.members[k]
             envs = slice(j * episodes, (j + 1) * episodes)
             sub = EpisodeLog(ep.time_s, ep.base_pos[:, envs], ep.up_z[:, envs], ep.energy_j[:, envs],
-                             ep.fall_height_m, ep.diverged[:, envs])
+                             ep.fall_height_m, ep.diverged[:, envs], ep.ground_z[:, envs])
             goal = member.success_distance(target.success_distance_m)
-            m = summarize(sub, ground[:, envs], goal)
+            m = summarize(sub, goal)
             lift = None if swing is None else swing[envs]
             rows += _rows(graph.name, target, member, method, m, _tracking_return(sub, target.command_speed_cm_s / 100.0, m),
                           lift, None if stride is None else stride[envs])

@@ -47,8 +47,8 @@ class EstimateTrace:
     alive: np.ndarray
 
 
-def estimate_trace(sim, controller, student, duration_s: float, jumps: dict[int, ParameterSet] | None = None,
-                   ground: bool = False) -> EstimateTrace:
+def estimate_trace(sim, controller, student, duration_s: float,
+                   jumps: dict[int, ParameterSet] | None = None) -> EstimateTrace:
     """Run controller on sim for duration_s, recording the student's estimates (module docstring)."""
     jumps = jumps or {}
     mean, std, latent = [], [], []
@@ -65,9 +65,8 @@ def estimate_trace(sim, controller, student, duration_s: float, jumps: dict[int,
         latent.append(z_hat.numpy())
 
     ep = run_episode(sim, controller, duration_s, before_step=jump, after_step=read)
-    steps, pos = len(ep.time_s), ep.base_pos
-    gz = sim.ground_height(pos[..., 0], pos[..., 1]) if ground else None
-    m = summarize(ep, gz)
+    steps = len(ep.time_s)
+    m = summarize(ep)
     fall_step = np.where(m["fell"], np.round(np.nan_to_num(m["time_to_fall_s"]) / sim.dt), steps + 1).astype(int)
     alive = np.arange(steps)[:, None] < fall_step[None, :]
     return EstimateTrace(ep.time_s, np.stack(mean), np.stack(std), np.stack(latent), alive)

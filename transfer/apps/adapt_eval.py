@@ -181,7 +181,7 @@ def _calibration(cfg: DictConfig, graph, run: Path, out: Path) -> dict:
             if member.values:
                 sim.apply(member.pset)
             trace = estimates.estimate_trace(sim, make(variant, sim.model, (target.command_speed_cm_s / 100, 0.0)),
-                                             actor, float(c.duration_s), ground=member.terrain is not None)
+                                             actor, float(c.duration_s))
             cover.append(estimates.calibration(trace, layout.of_parameter_set(sim.model, member.pset),
                                                float(c.at_s), layout.labels, 1.0, coupling))
         res[name] = _merge(cover, layout.labels)

@@ -72,7 +72,7 @@ def main(cfg: DictConfig, out: Path) -> dict:
     controller = instantiate(cfg.controller, graph=graph, model=sim.model)
     log.info("trotting over %d boards for %.0f s", len(boards), cfg.duration_s)
     ep = run_episode(sim, controller, float(cfg.duration_s))
-    m = summarize(ep, sim.ground_height(ep.base_pos[..., 0], ep.base_pos[..., 1]))
+    m = summarize(ep)
     rows: list[dict] = []
     print(f"{graph.name}, trot, {cfg.duration_s:g} s per board, obstacles {cfg.height_cm:g} cm, seed {cfg.seed}")
     print(f"{'board':10s} {'speed cm/s':>11s} {'distance m':>11s} {'fell':>5s} {'time to fall s':>15s}")

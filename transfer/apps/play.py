@@ -48,7 +48,7 @@ from robots.graph import load_robot
 from transfer import render
 from transfer.apps.common import hydra_app
 from transfer.config_nodes import instantiate, parameter_set, terrain_spec
-from transfer.episodes import EpisodeLog, measured_mean, summarize
+from transfer.episodes import EpisodeLog, feet_xy, measured_mean, summarize, support_ground
 from transfer.replay import log_world
 from transfer.sim import Sim
 from transfer.targets import Target, perturb_initial_state
@@ -108,11 +108,11 @@ def main(cfg: DictConfig, out: Path) -> dict:
     try:
         if scene.kind == "log":
             render.play_log(sim, scene.episode, fps, frame, scene.duration_s)
-            ep = track.episode_log(sim.graph.meta.fall_height)
+            ep = track.episode_log(sim)
         else:
             ep = render.play_controller(sim, scene.controller, float(scene.duration_s or 0), fps, frame)
     except render.ViewerClosed:
-        closed, ep = True, track.episode_log(sim.graph.meta.fall_height)
+        closed, ep = True, track.episode_log(sim)
     finally:
         if isinstance(sink, render.VideoWriter):
             sink.close()
@@ -120,7 +120,7 @@ def main(cfg: DictConfig, out: Path) -> dict:
     progress.done_line()
     if isinstance(sink, render.Viewer) and not closed:
         sink.wait_closed()
-    m = summarize(ep, sim.ground_height(ep.base_pos[..., 0], ep.base_pos[..., 1])) if len(ep.time_s) > 1 else None
+    m = summarize(ep) if len(ep.time_s) > 1 else None
     frames = track.frames
     shown = frames / fps
     results = {
@@ -263,25 +263,33 @@ def _outputs(out, gif: bool, run_dir: Path) -> tuple[Path | None, Path | None]:
 
 
 class Track:
-    """A FrameSink recording the base's position and up-axis at each frame (a log's speed and falls)."""
+    """A FrameSink recording the base's position, up-axis and feet at each frame (a log's speed and falls)."""
 
     def __init__(self, body: str):
         self.body, self.frames = body, 0
         self.time: list[float] = []
         self.pos: list[np.ndarray] = []
         self.up: list[float] = []
+        self.geom_xpos: list[np.ndarray] = []
 
     def __call__(self, model, data) -> None:
         b = data.body(self.body)
         self.time.append(float(data.time))
         self.pos.append(b.xpos.copy())
         self.up.append(float(b.xmat[8]))
+        self.geom_xpos.append(data.geom_xpos.copy())
         self.frames += 1
 
-    def episode_log(self, fall_height_m: float) -> EpisodeLog:
+    def episode_log(self, sim) -> EpisodeLog:
+        """The frames as environment 0's EpisodeLog on sim's board (its ground under the feet)."""
         n = len(self.time)
-        return EpisodeLog(np.array(self.time), np.array(self.pos).reshape(n, 1, 3), np.array(self.up).reshape(n, 1),
-                          np.zeros((n, 1)), fall_height_m, np.zeros((n, 1), bool))
+        pos = np.array(self.pos).reshape(n, 1, 3)
+        ground = np.zeros((n, sim.num_envs))
+        for k in range(n):  # the board of environment 0, the one played
+            xy = np.repeat(feet_xy(sim, self.geom_xpos[k][None], pos[k, :, :2]), sim.num_envs, axis=0)
+            ground[k] = support_ground(sim, xy)
+        return EpisodeLog(np.array(self.time), pos, np.array(self.up).reshape(n, 1), np.zeros((n, 1)),
+                          sim.graph.meta.fall_height, np.zeros((n, 1), bool), ground[:, :1])
 
 
 class Progress:

@@ -36,8 +36,7 @@ def main(cfg: DictConfig, out: Path) -> dict:
         sim.apply(pset)
     controller = instantiate(cfg.controller, graph=graph, model=sim.model)
     ep = run_episode(sim, controller, cfg.duration_s)
-    ground = sim.ground_height(ep.base_pos[..., 0], ep.base_pos[..., 1])
-    m = summarize(ep, ground)
+    m = summarize(ep)
     results = {
         "robot": graph.name,
         "controller": cfg.controller._target_.rsplit(".", 1)[-1],
