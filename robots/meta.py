@@ -12,7 +12,7 @@ A robot folder holds a model file (MJCF or URDF) and `robot.yaml`:
     feet: [FL_foot, FR_foot, HL_foot, HR_foot]   # geom names
     nominal_pose: {".*_hip_abd": 0.0, ".*_hip_flex": 0.6, ".*_knee": -1.2}  # [rad]
     ground: {friction: 1.0}       # optional: stiffness_n_m, damping_n_s_m (direct solref)
-    fall_height_m: 0.08           # base height that counts as a fall (default: half nominal)
+    fall_height_m: 0.08           # base height over the ground under the feet that counts as a fall (default: half nominal)
     actuators:                    # first entry whose regex matches a joint wins
       - joints: ".*_knee"
         kind: pd                  # pd | dcmotor | motor
@@ -102,7 +102,7 @@ class RobotMeta:
 
     @property
     def fall_height(self) -> float:
-        """Base height [m] above the ground that counts as a fall: fall_height_m, or half the nominal height."""
+        """Base height [m] above the ground under the feet that counts as a fall: fall_height_m, or half the nominal height."""
         return self.fall_height_m if self.fall_height_m is not None else 0.5 * self.base_height_m
 
     def actuator_for(self, joint: str) -> ActuatorSpec | None:
