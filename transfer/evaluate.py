@@ -76,7 +76,7 @@ def evaluate(
             member = target.members[k]
             envs = slice(j * episodes, (j + 1) * episodes)
             sub = EpisodeLog(ep.time_s, ep.base_pos[:, envs], ep.up_z[:, envs], ep.energy_j[:, envs],
-                             ep.fall_height_m, ep.diverged[:, envs], ep.ground_z[:, envs])
+                             ep.fall_height_m, ep.diverged[:, envs], None if ep.ground_z is None else ep.ground_z[:, envs])
             goal = member.success_distance(target.success_distance_m)
             m = summarize(sub, goal)
             lift = None if swing is None else swing[envs]
