@@ -60,11 +60,15 @@ def support_ground(sim: Sim, feet_xy: np.ndarray) -> np.ndarray:
     return sim.ground_height(x, y).mean(axis=0)
 
 
-def feet_xy(sim: Sim, geom_xpos: np.ndarray, base_xy: np.ndarray) -> np.ndarray:
-    """(n, feet, 2) the feet's xy (robot.yaml `feet`) from geom_xpos (n, ngeom, 3); a robot without
-    feet stands on the ground under its base (base_xy (n, 2))."""
-    feet = [sim.model.geom(f).id for f in sim.graph.meta.feet]
-    return geom_xpos[:, feet, :2] if feet else np.asarray(base_xy)[:, None, :]
+def foot_geoms(sim: Sim) -> list[int]:
+    """Geom ids of the robot's feet (robot.yaml `feet`); none: it stands on the ground under its base."""
+    return [sim.model.geom(f).id for f in sim.graph.meta.feet]
+
+
+def feet_xy(feet: list[int], geom_xpos: np.ndarray, base_xy: np.ndarray) -> np.ndarray:
+    """(..., n, feet, 2) the xy of geoms feet (`foot_geoms`) from geom_xpos (..., n, ngeom, 3); without
+    feet, base_xy (..., n, 2) as the one point the robot stands on."""
+    return geom_xpos[..., feet, :2] if feet else np.asarray(base_xy)[..., None, :]
 
 
 def run_episode(sim: Sim, controller: Controller, duration_s: float,
@@ -84,7 +88,7 @@ def run_episode(sim: Sim, controller: Controller, duration_s: float,
     body = sim.model.body(base).id
     xpos, xmat = sim.batch.bind("xpos"), sim.batch.bind("xmat")
     force, vel = sim.batch.bind("actuator_force"), sim.batch.bind("actuator_velocity")
-    geom_xpos = sim.batch.bind("geom_xpos")
+    geom_xpos, feet = sim.batch.bind("geom_xpos"), foot_geoms(sim)
     nsteps = int(round(duration_s / sim.dt))
     t = np.zeros(nsteps)
     pos = np.zeros((nsteps, sim.num_envs, 3))
@@ -102,7 +106,7 @@ def run_episode(sim: Sim, controller: Controller, duration_s: float,
         diverged[k] = sim.diverged
         pos[k] = xpos[:, body]
         up[k] = xmat[:, body, 8]
-        ground[k] = support_ground(sim, feet_xy(sim, geom_xpos, pos[k, :, :2]))
+        ground[k] = support_ground(sim, feet_xy(feet, geom_xpos, pos[k, :, :2]))
         # mechanical work of the actuators over the control step [J]
         energy[k] = np.abs(force * vel).sum(axis=1) * sim.dt
     return EpisodeLog(t, pos, up, energy, sim.graph.meta.fall_height, diverged, ground)

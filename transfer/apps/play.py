@@ -48,7 +48,7 @@ from robots.graph import load_robot
 from transfer import render
 from transfer.apps.common import hydra_app
 from transfer.config_nodes import instantiate, parameter_set, terrain_spec
-from transfer.episodes import EpisodeLog, feet_xy, measured_mean, summarize, support_ground
+from transfer.episodes import EpisodeLog, feet_xy, foot_geoms, measured_mean, summarize, support_ground
 from transfer.replay import log_world
 from transfer.sim import Sim
 from transfer.targets import Target, perturb_initial_state
@@ -270,7 +270,7 @@ class Track:
         self.time: list[float] = []
         self.pos: list[np.ndarray] = []
         self.up: list[float] = []
-        self.geom_xpos: list[np.ndarray] = []
+        self.geom_xpos: list[np.ndarray] = []  # (ngeom, 3) per frame, for the feet's ground
 
     def __call__(self, model, data) -> None:
         b = data.body(self.body)
@@ -284,12 +284,11 @@ class Track:
         """The frames as environment 0's EpisodeLog on sim's board (its ground under the feet)."""
         n = len(self.time)
         pos = np.array(self.pos).reshape(n, 1, 3)
-        ground = np.zeros((n, sim.num_envs))
-        for k in range(n):  # the board of environment 0, the one played
-            xy = np.repeat(feet_xy(sim, self.geom_xpos[k][None], pos[k, :, :2]), sim.num_envs, axis=0)
-            ground[k] = support_ground(sim, xy)
+        xy = feet_xy(foot_geoms(sim), np.array(self.geom_xpos).reshape(n, 1, -1, 3), pos[..., :2])
+        # ground_height reads every environment's board: environment 0's, the one played, is column 0
+        ground = support_ground(sim, np.repeat(xy, sim.num_envs, axis=1))[:, :1]
         return EpisodeLog(np.array(self.time), pos, np.array(self.up).reshape(n, 1), np.zeros((n, 1)),
-                          sim.graph.meta.fall_height, np.zeros((n, 1), bool), ground[:, :1])
+                          sim.graph.meta.fall_height, np.zeros((n, 1), bool), ground)
 
 
 class Progress:
