@@ -6,6 +6,7 @@ defaults:
 
 run: null            # a run of `s2r train adapt=rma`: the student (adaptive), its teacher in run/teacher (oracle)
 dr_run: null         # a DR-only run of `s2r train` (method dr); null leaves it out
+sysid_run: null      # a run of `s2r train dr=from_sysid sysid_result=...` (method sysid); null leaves it out
 none_run: null       # a run of `s2r train dr=none` (method none); null leaves it out
 targets: ['${robot.name}_b', '${robot.name}_extrap']   # configs/target/ (generated from littledog_* for a new robot)
 episodes: 10         # per member and method

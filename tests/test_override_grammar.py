@@ -156,8 +156,9 @@ def test_adapt_eval(rma_run, configs, tmp_path):
               "calibration.at_s=0.2", "calibration.duration_s=0.3", "calibration.dr_episodes=1",
               "calibration.member_episodes=1", "calibration.correlation_episodes=3", "latency.duration_s=0.4",
               "latency.jump_s=0.2", "latency.episodes=1", "latency.jumps={payload:{body/@base/mass:'*1.2'}}",
-              "set={body/@base/mass:'*1.5'}")
+              "set={body/@base/mass:'*1.5'}", f"sysid_run={rma_run[0]}")
     assert res["set"] == {"body/@base/mass": "*1.5"}
+    assert {r["method"] for r in res["pooled"]} == {"adaptive", "sysid", "oracle"}
     # the latency episodes start from set=: the payload jump (to x1.2) takes mass away
     assert res["latency"]["payload"]["truth_step"] < 0
 

@@ -1,13 +1,15 @@
 """`s2r adapt eval`: adaptive vs DR-only vs oracle vs no DR on held-out targets, per body.
 
     s2r adapt eval run=outputs/adapt/rma dr_run=outputs/adapt/dr none_run=outputs/adapt/none
+    s2r adapt eval run=... dr_run=... sysid_run=outputs/train/<dr=from_sysid run>   # all four transfer methods
     s2r adapt eval run=... targets=[littledog_extrap] episodes=20 latency.episodes=32
 
 Methods (the per-body table's names): `adaptive` the student of `s2r train adapt=rma`
 (`run`, proprioception and its history only), `oracle` its teacher told each member's
-true Params (`run/teacher`, `transfer.adapt.oracle`), `dr` a DR-only policy (`dr_run`)
-and `none` a policy trained without DR (`none_run`); a method whose run is not given is
-left out. Every member of every target is evaluated as a one-member target (the oracle
+true Params (`run/teacher`, `transfer.adapt.oracle`), `dr` a DR-only policy (`dr_run`),
+`sysid` a policy trained under the DR around an identification of the held-out robot
+(`sysid_run`: `s2r train dr=from_sysid sysid_result=...`) and `none` a policy trained
+without DR (`none_run`); a method whose run is not given is left out. Every member of every target is evaluated as a one-member target (the oracle
 needs the member's Params), with the same seeded episodes for every method
 (`seed · 1000 + member index`, so the episodes differ from `s2r eval`'s).
 
@@ -57,7 +59,7 @@ from transfer.sim import Sim, pinned
 from transfer.targets import Perturbation, Target, perturb_initial_state
 
 log = logging.getLogger(__name__)
-METHODS = ("adaptive", "dr", "oracle", "none")
+METHODS = ("adaptive", "dr", "sysid", "oracle", "none")
 
 
 @hydra_app("adapt_eval")
@@ -78,7 +80,7 @@ def main(cfg: DictConfig, out: Path) -> dict:
     for name in cfg.targets:
         target = Target.from_config(target_config(graph.name, name)).with_set(set_values(cfg))
         command = (target.command_speed_cm_s / 100.0, 0.0)
-        runs = {"adaptive": run, "dr": cfg.dr_run, "none": cfg.none_run}
+        runs = {"adaptive": run, "dr": cfg.dr_run, "sysid": cfg.sysid_run, "none": cfg.none_run}
         policies = {m: from_run(Path(r), target).make_controller for m, r in runs.items() if r}
         target_rows = []
         for k, member in enumerate(target.members):
