@@ -19,8 +19,8 @@ sysid: true          # record the target robot and identify it (the sysid method
 sysid_windows: 16    # windows of 0.5 s the identification fits (s2r sysid's default: 48)
 adapt_iterations: 200           # RMA teacher (adapt=rma) iterations when training
 adapt_student_iterations: 150   # its adaptation module (phase 2)
-perceptive_overrides: [preset=perceptive_crawl]   # the perceptive method's training
-perceptive_iterations: 925      # its PPO iterations: about 45 minutes on 2 idle cores
+perceptive_overrides: [preset=perceptive_crawl_fast]   # the perceptive method's training
+perceptive_iterations: 925      # its PPO iterations: about 55 minutes on 2 idle cores
 residual: true       # fit and score a residual on target logs (about 2 minutes)
 train_overrides: [num_envs=256, eval_every=20, eval_episodes=10, torch_update_threads=null]   # the shipped checkpoints' settings
 nthread: null

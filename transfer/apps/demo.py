@@ -9,9 +9,9 @@
 2. The learned methods (`methods`): `dr`, PPO with DR (`train_dr`) on the walk task;
    `sysid`, PPO under `dr=from_sysid` around the identification of step 3; `adaptive`,
    `s2r train adapt=rma` (a privileged teacher and the student that infers the latent
-   from proprioceptive history); `perceptive`, `s2r train preset=perceptive_crawl` on the
-   crawl on the map (`perceptive_overrides`: the height scan, perception DR, the terrain
-   curriculum, small joint offsets; 45 minutes on 2 cores). Their small checkpoints are shipped
+   from proprioceptive history); `perceptive`, `s2r train preset=perceptive_crawl_fast` on
+   the faster crawl on the map (`perceptive_overrides`: the height scan, perception DR, the
+   terrain curriculum, small joint offsets, the gait floors; 55 minutes on 2 cores). Their small checkpoints are shipped
    (`checkpoints/demo/<robot>/<method>`, each with the command, config, seed and code
    revision that made it); `retrain=true` (or a robot with none shipped) trains them here
    for fixed iteration counts, so the same seed gives the same policies on any machine,

@@ -23,11 +23,17 @@ task:
   - -0.5
   - 0.5
   gait_actions: true
-  min_lift: 0.0
+  min_lift: 1.0
+  min_stride: 1.0
   gait_hold: false
   gait_action_scale: 1.0
   prior_level_gain: 0.0
-  prior_stance_scale: 1.0
+  prior_stance_scale: 0.9478
+  prior_period_scale: 0.8
+  prior_lift_scale: 1.5
+  prior_planned_landing: true
+  prior_hole_check: true
+  prior_speed_scale: 1.2
   tracking_cycles: 0.0
   height_scan: true
   rewards:
@@ -255,7 +261,7 @@ policy:
     obs_normalization: true
 num_envs: 512
 max_iterations: 925
-time_budget_s: 5400
+time_budget_s: 3600
 eval_every: 25
 max_diverged_fraction: 0.2
 eval_episodes: 20
@@ -276,4 +282,4 @@ nthread: null
 torch_threads: 1
 torch_update_threads: 2
 dr_name: perceptive
-run_dir: outputs/train/2026-12-24_23-00-27_18148
+run_dir: outputs/train/2026-12-25_08-46-58_16467
