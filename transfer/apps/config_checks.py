@@ -102,7 +102,7 @@ RULES: dict[str, Rule] = {
     **dict.fromkeys(["video", "plot", "plots", "baseline", "overwrite", "resume", "report", "retrain", "sysid",
                      "time_to_walk", "force", "gif", "scan"], _FLAG),
     # names and paths
-    **dict.fromkeys(["run", "dr_run", "none_run", "out", "model", "identified", "residual", "member", "method"], _PATH),
+    **dict.fromkeys(["run", "dr_run", "sysid_run", "none_run", "out", "model", "identified", "residual", "member", "method"], _PATH),
     **dict.fromkeys(["floor", "dr_name", "run_dir", "train_dr", "checkpoints"], _NAME),
     **dict.fromkeys(["viewer", "shadows"], Rule("scalar")),  # auto, true or false
     "logs": Rule("paths"),
