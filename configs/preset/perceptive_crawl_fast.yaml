@@ -4,11 +4,11 @@
 # lands a foot and out of holes), its strides those of 1.2 times the command (a 10 cm/s command
 # strides as the scripted crawl's 12 cm/s, with which it crosses the gaps) and the prior's
 # swing and stride as the floors of the gait actions (without them the policy shortens and
-# lowers the steps that cross a gap). Trained at f9f8ab5 (a fall counted over the board under
-# the base), seeds 0 / 1 (925 / 600 iterations) cross 59 / 56 % of littledog_b counted over the
-# ground under the feet, 100 / 93 % of its 6.4 cm boards and 65 / 72 % of its 8.0 cm ones
-# (docs/results.md).
-#   s2r train -m preset=perceptive_crawl_fast seed=0,1,2 max_iterations=925 time_budget_s=5400
+# lowers the steps that cross a gap). At a750496 (a fall counted over the ground under the
+# feet), seeds 0 / 1 at 925 iterations (54 and 50 minutes on 2 cores) cross 56 / 55 % of
+# littledog_b, 92 / 90 % of its 6.4 cm boards and 77 / 70 % of its 8.0 cm ones, with Phase II
+# on all six classes (docs/results.md); the demo ships seed 0.
+#   s2r train -m preset=perceptive_crawl_fast seed=0,1,2 max_iterations=925 time_budget_s=3600
 # The blind control: task.height_scan=false task.gait_prior=crawl.
 defaults:
   - /preset/perceptive_crawl
