@@ -5,9 +5,9 @@
 # strides as the scripted crawl's 12 cm/s, with which it crosses the gaps) and the prior's
 # swing and stride as the floors of the gait actions (without them the policy shortens and
 # lowers the steps that cross a gap). At a750496 (a fall counted over the ground under the
-# feet), seeds 0 / 1 at 925 iterations (54 and 50 minutes on 2 cores) cross 56 / 55 % of
-# littledog_b, 92 / 90 % of its 6.4 cm boards and 77 / 70 % of its 8.0 cm ones, with Phase II
-# on all six classes (docs/results.md); the demo ships seed 0.
+# feet), seeds 0 / 1 / 2 at 925 iterations (54, 50 and 53 minutes on 2 cores) cross 56 / 55 / 60 %
+# of littledog_b, 92 / 90 / 95 % of its 6.4 cm boards and 77 / 70 / 72 % of its 8.0 cm ones, with
+# Phase II on all six classes (docs/results.md); the demo ships seed 0.
 #   s2r train -m preset=perceptive_crawl_fast seed=0,1,2 max_iterations=925 time_budget_s=3600
 # The blind control: task.height_scan=false task.gait_prior=crawl.
 defaults:
