@@ -1,6 +1,7 @@
 """Summaries group per body × target × member × method; reports write every file."""
 
 import json
+import logging
 import math
 
 import numpy as np
@@ -209,10 +210,10 @@ def test_the_robustness_plot_has_a_panel_per_swept_param_and_robot(tmp_path, cap
     rows = [_episode(rng, "littledog", "b", f"{p}_{v}", "trot", k, sweep_param=p, sweep_value=v)
             for p in ("map_offset_cm", "scan_latency_ms") for v in (0.0, 2.0) for k in range(5)]
     summary = summarize_rows(rows, np.random.default_rng(0))
-    with caplog.at_level("WARNING"):
+    with caplog.at_level("WARNING"):  # an earlier app in this worker may have set INFO: only warnings count
         assert plot_robustness(summary, tmp_path / "both.png")
-    assert imread(tmp_path / "both.png").shape[0] == pytest.approx(2 * 3.2 * 110, rel=0.02)  # one per param
-    assert plot_robustness(summary, tmp_path / "one.png", param="scan_latency_ms")
-    assert imread(tmp_path / "one.png").shape[0] == pytest.approx(3.2 * 110, rel=0.02)
-    assert not plot_robustness(summary, tmp_path / "none.png", param="terrain/friction")
-    assert not caplog.records
+        assert imread(tmp_path / "both.png").shape[0] == pytest.approx(2 * 3.2 * 110, rel=0.02)  # one per param
+        assert plot_robustness(summary, tmp_path / "one.png", param="scan_latency_ms")
+        assert imread(tmp_path / "one.png").shape[0] == pytest.approx(3.2 * 110, rel=0.02)
+        assert not plot_robustness(summary, tmp_path / "none.png", param="terrain/friction")
+    assert not [r for r in caplog.records if r.levelno >= logging.WARNING]
