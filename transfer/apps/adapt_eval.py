@@ -1,4 +1,4 @@
-"""`s2r adapt eval`: adaptive vs DR-only vs oracle vs no DR on held-out targets, per body.
+"""`s2r adapt eval`: adaptive vs DR-only vs sysid vs oracle vs no DR on held-out targets, per body.
 
     s2r adapt eval run=outputs/adapt/rma dr_run=outputs/adapt/dr none_run=outputs/adapt/none
     s2r adapt eval run=... dr_run=... sysid_run=outputs/train/<dr=from_sysid run>   # all four transfer methods
@@ -9,8 +9,8 @@ Methods (the per-body table's names): `adaptive` the student of `s2r train adapt
 true Params (`run/teacher`, `transfer.adapt.oracle`), `dr` a DR-only policy (`dr_run`),
 `sysid` a policy trained under the DR around an identification of the held-out robot
 (`sysid_run`: `s2r train dr=from_sysid sysid_result=...`) and `none` a policy trained
-without DR (`none_run`); a method whose run is not given is left out. Every member of every target is evaluated as a one-member target (the oracle
-needs the member's Params), with the same seeded episodes for every method
+without DR (`none_run`); a method whose run is not given is left out. Every member of
+every target is evaluated as a one-member target (the oracle needs the member's Params), with the same seeded episodes for every method
 (`seed · 1000 + member index`, so the episodes differ from `s2r eval`'s).
 
 Each target gets the report of `transfer.report` (`<target>/report.md`): per member and
