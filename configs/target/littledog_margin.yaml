@@ -5,7 +5,9 @@
 # cm/s) where the oracle kept 8.0 cm/s, and at x0.50 no method walked. This family puts every
 # member inside that margin, to ask whether knowing the Params (the oracle) or estimating them
 # (adaptive) keeps a walk where dr loses it. Written from those older results, before any
-# evaluation of this family; the policies of preset=perceptive_crawl_fast test it.
+# evaluation of this family; the policies of preset=perceptive_crawl_fast test it, and on that
+# crawl every method crosses every member (seed 0: 60 of 60 each, docs/results.md): the crawl
+# asks far less torque than the trot, so this margin separates the trot's methods only.
 name: littledog_margin
 robot: littledog
 duration_s: 20.0
