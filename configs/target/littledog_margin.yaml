@@ -7,7 +7,7 @@
 # (adaptive) keeps a walk where dr loses it. Written from those older results, before any
 # evaluation of this family; the policies of preset=perceptive_crawl_fast test it, and on that
 # crawl every method crosses every member (seed 0: 60 of 60 each, docs/results.md): the crawl
-# asks far less torque than the trot, so this margin separates the trot's methods only.
+# asks far less torque than the trot, so this margin can only test a gait that asks as much.
 name: littledog_margin
 robot: littledog
 duration_s: 20.0
