@@ -7,7 +7,8 @@
 # base's adaptive, dr and oracle all walk every littledog_far member, and littledog_sag's down
 # to torque x0.45 (9-10 of 10 each), so a family that can separate them has to take the obstacles' margin too. The
 # candidate where dr falls 15 points below the oracle on that base; written before any
-# evaluation of it.
+# evaluation of it. Measured (seed 0, docs/results.md): too far for every method, adaptive /
+# dr / oracle 4 / 5 / 4 % pooled, the `far` robot 0 on every board.
 name: littledog_b_far
 robot: littledog
 duration_s: 30.0
