@@ -28,7 +28,6 @@ from pathlib import Path
 
 import torch
 from hydra import compose, initialize_config_dir
-from tensordict import TensorDict
 
 from policies.train_job import build_env
 from policies.training import make_runner, quiet, train_cfg
@@ -79,14 +78,13 @@ def main() -> None:
     with tempfile.TemporaryDirectory() as tmp:
         runner = make_runner(one, train_cfg(cfg), Path(tmp), graph.name, "none", to_dict(cfg.task))  # bench_train: dr=none
         with quiet(Path(tmp)), torch.inference_mode(), ThreadPoolExecutor(max_workers=1) as pool:
-            def act(obs: TensorDict) -> torch.Tensor:
-                return runner.alg.act(obs)
-
-            _one(one, act, args.steps), _halves(halves, act, args.steps, pool)  # warm up
+            act = runner.alg.act
+            arms = [("one", lambda: _one(one, act, args.steps)),
+                    ("halves", lambda: _halves(halves, act, args.steps, pool))]
+            for _, arm in arms:  # warm up
+                arm()
             rates: dict[str, list[float]] = {"one": [], "halves": []}
             for k in range(args.repeats):
-                arms = [("one", lambda: _one(one, act, args.steps)),
-                        ("halves", lambda: _halves(halves, act, args.steps, pool))]
                 for name, arm in arms[:: 1 if k % 2 == 0 else -1]:
                     rates[name].append(arm())
     paired = [h / o for h, o in zip(rates["halves"], rates["one"])]
