@@ -9,16 +9,22 @@ success_distance_m: null    # cross the board: start to 10 cm before its far edg
 board_size_m: [2.5, 1.0]    # 1.5 m of obstacles after a 1 m flat start zone
 command_speed_cm_s: 10.0
 perturbation: {xy_m: 0.02, yaw_rad: 0.1, joint_rad: 0.05}
+set:                        # the corner of the wide DR, every member
+  body/trunk/mass: '*1.3'
+  actuator/.*/kp: '*0.7'
+  actuator/.*/torque_limit: '*0.8'
+  geom/.*/friction: 0.5
+  actuator/.*/delay: 0.030
 members:
-  rocks_6.4_edge: {terrain: {kind: rocks, height_cm: 6.4, seed: 1000}, set: {body/trunk/mass: '*1.3', actuator/.*/kp: '*0.7', actuator/.*/torque_limit: '*0.8', geom/.*/friction: 0.5, actuator/.*/delay: 0.030}}
-  slope_6.4_edge: {terrain: {kind: slope, height_cm: 6.4, seed: 1010}, set: {body/trunk/mass: '*1.3', actuator/.*/kp: '*0.7', actuator/.*/torque_limit: '*0.8', geom/.*/friction: 0.5, actuator/.*/delay: 0.030}}
-  steps_6.4_edge: {terrain: {kind: steps, height_cm: 6.4, seed: 1020}, set: {body/trunk/mass: '*1.3', actuator/.*/kp: '*0.7', actuator/.*/torque_limit: '*0.8', geom/.*/friction: 0.5, actuator/.*/delay: 0.030}}
-  barrier_6.4_edge: {terrain: {kind: barrier, height_cm: 6.4, seed: 1030}, set: {body/trunk/mass: '*1.3', actuator/.*/kp: '*0.7', actuator/.*/torque_limit: '*0.8', geom/.*/friction: 0.5, actuator/.*/delay: 0.030}}
-  logs_6.4_edge: {terrain: {kind: logs, height_cm: 6.4, seed: 1040}, set: {body/trunk/mass: '*1.3', actuator/.*/kp: '*0.7', actuator/.*/torque_limit: '*0.8', geom/.*/friction: 0.5, actuator/.*/delay: 0.030}}
-  gap_6.4_edge: {terrain: {kind: gap, height_cm: 6.4, seed: 1050}, set: {body/trunk/mass: '*1.3', actuator/.*/kp: '*0.7', actuator/.*/torque_limit: '*0.8', geom/.*/friction: 0.5, actuator/.*/delay: 0.030}}
-  rocks_8.0_edge: {terrain: {kind: rocks, height_cm: 8.0, seed: 1001}, set: {body/trunk/mass: '*1.3', actuator/.*/kp: '*0.7', actuator/.*/torque_limit: '*0.8', geom/.*/friction: 0.5, actuator/.*/delay: 0.030}}
-  slope_8.0_edge: {terrain: {kind: slope, height_cm: 8.0, seed: 1011}, set: {body/trunk/mass: '*1.3', actuator/.*/kp: '*0.7', actuator/.*/torque_limit: '*0.8', geom/.*/friction: 0.5, actuator/.*/delay: 0.030}}
-  steps_8.0_edge: {terrain: {kind: steps, height_cm: 8.0, seed: 1021}, set: {body/trunk/mass: '*1.3', actuator/.*/kp: '*0.7', actuator/.*/torque_limit: '*0.8', geom/.*/friction: 0.5, actuator/.*/delay: 0.030}}
-  barrier_8.0_edge: {terrain: {kind: barrier, height_cm: 8.0, seed: 1031}, set: {body/trunk/mass: '*1.3', actuator/.*/kp: '*0.7', actuator/.*/torque_limit: '*0.8', geom/.*/friction: 0.5, actuator/.*/delay: 0.030}}
-  logs_8.0_edge: {terrain: {kind: logs, height_cm: 8.0, seed: 1041}, set: {body/trunk/mass: '*1.3', actuator/.*/kp: '*0.7', actuator/.*/torque_limit: '*0.8', geom/.*/friction: 0.5, actuator/.*/delay: 0.030}}
-  gap_8.0_edge: {terrain: {kind: gap, height_cm: 8.0, seed: 1051}, set: {body/trunk/mass: '*1.3', actuator/.*/kp: '*0.7', actuator/.*/torque_limit: '*0.8', geom/.*/friction: 0.5, actuator/.*/delay: 0.030}}
+  rocks_6.4_edge: {terrain: {kind: rocks, height_cm: 6.4, seed: 1000}}
+  slope_6.4_edge: {terrain: {kind: slope, height_cm: 6.4, seed: 1010}}
+  steps_6.4_edge: {terrain: {kind: steps, height_cm: 6.4, seed: 1020}}
+  barrier_6.4_edge: {terrain: {kind: barrier, height_cm: 6.4, seed: 1030}}
+  logs_6.4_edge: {terrain: {kind: logs, height_cm: 6.4, seed: 1040}}
+  gap_6.4_edge: {terrain: {kind: gap, height_cm: 6.4, seed: 1050}}
+  rocks_8.0_edge: {terrain: {kind: rocks, height_cm: 8.0, seed: 1001}}
+  slope_8.0_edge: {terrain: {kind: slope, height_cm: 8.0, seed: 1011}}
+  steps_8.0_edge: {terrain: {kind: steps, height_cm: 8.0, seed: 1021}}
+  barrier_8.0_edge: {terrain: {kind: barrier, height_cm: 8.0, seed: 1031}}
+  logs_8.0_edge: {terrain: {kind: logs, height_cm: 8.0, seed: 1041}}
+  gap_8.0_edge: {terrain: {kind: gap, height_cm: 8.0, seed: 1051}}
